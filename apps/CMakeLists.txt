@@ -1,0 +1,20 @@
+# Thin command-line apps: parse flags, check options, call the library, report.
+add_library(symfm6d_app_common STATIC common/app.cc common/bench_util.cc)
+target_link_libraries(symfm6d_app_common PUBLIC symfm6d_core symfm6d_geometry CLI11::CLI11
+                      nlohmann_json::nlohmann_json)
+target_include_directories(symfm6d_app_common PUBLIC ${PROJECT_SOURCE_DIR})
+target_compile_options(symfm6d_app_common PRIVATE ${SYMFM6D_WARNING_FLAGS})
+
+# symfm6d_add_app(NAME SOURCES ... DEPS ... [TORCH])
+function(symfm6d_add_app name)
+  cmake_parse_arguments(ARG "TORCH" "" "SOURCES;DEPS" ${ARGN})
+  add_executable(${name} ${ARG_SOURCES})
+  target_link_libraries(${name} PRIVATE symfm6d_app_common ${ARG_DEPS})
+  target_compile_options(${name} PRIVATE ${SYMFM6D_WARNING_FLAGS})
+  if(ARG_TORCH)
+    symfm6d_use_torch_pch(${name})
+  endif()
+endfunction()
+
+symfm6d_add_app(symfm6d_pose_demo SOURCES pose_demo.cc DEPS symfm6d_eval symfm6d_tensor TORCH)
+symfm6d_add_app(symfm6d_bench SOURCES bench.cc DEPS symfm6d_eval symfm6d_tensor TORCH)

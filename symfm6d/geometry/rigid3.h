@@ -1,0 +1,71 @@
+// Rigid transforms with the frames in the names.
+//
+// Convention: `b_from_a` maps coordinates of a point in frame a to its coordinates in frame b,
+//   point_in_b = b_from_a * point_in_a,   c_from_a = c_from_b * b_from_a.
+// Typical frames: obj (object model), cam (a camera, OpenCV axes: x right, y down, z forward),
+// cam0 (the first camera of a multi-view group), world. Translations are in metres unless a
+// function says otherwise (BOP files use millimetres).
+#pragma once
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+
+#include <string>
+
+namespace symfm6d::geometry {
+
+/// Tolerance for ‖RᵀR − I‖∞ and |det R − 1| when a rotation comes from a file.
+inline constexpr double kRotationTolerance = 1e-4;
+
+/// True when `R` is orthonormal with determinant +1 within `tolerance`, and finite.
+bool IsRotationMatrix(const Eigen::Matrix3d& R, double tolerance = kRotationTolerance);
+
+/// The nearest rotation to `M` (SVD projection); throws when M is singular or not finite.
+Eigen::Matrix3d ProjectToRotation(const Eigen::Matrix3d& M);
+
+class Rigid3d {
+ public:
+  /// The identity.
+  Rigid3d() : rotation_(Eigen::Matrix3d::Identity()), translation_(Eigen::Vector3d::Zero()) {}
+  /// Throws symfm6d::core::Error when `rotation` is not a rotation (IsRotationMatrix) or any value
+  /// is not finite; `what` names the source in that message (for example a file and key).
+  Rigid3d(const Eigen::Matrix3d& rotation,
+          const Eigen::Vector3d& translation,
+          const std::string& what = "Rigid3d");
+
+  /// From the top 3×4 block of a 3×4 or 4×4 matrix [R | t]; checks as the constructor.
+  static Rigid3d FromMatrix(const Eigen::MatrixXd& matrix, const std::string& what = "Rigid3d");
+  /// Without any check: for rotations computed by trusted code (SVD, Rodrigues).
+  static Rigid3d Unchecked(const Eigen::Matrix3d& rotation, const Eigen::Vector3d& translation);
+  /// Rotation about `axis` (any length > 0) by `angle_rad`, right-handed, about the line through
+  /// `point_on_axis`.
+  static Rigid3d AxisAngle(const Eigen::Vector3d& axis,
+                           double angle_rad,
+                           const Eigen::Vector3d& point_on_axis = Eigen::Vector3d::Zero());
+
+  const Eigen::Matrix3d& rotation() const { return rotation_; }
+  const Eigen::Vector3d& translation() const { return translation_; }
+
+  Rigid3d Inverse() const;
+  Eigen::Matrix4d ToMatrix4() const;
+  Eigen::Matrix<double, 3, 4> ToMatrix3x4() const;
+
+  /// Composition: (c_from_b * b_from_a) = c_from_a.
+  Rigid3d operator*(const Rigid3d& b_from_a) const;
+  /// point_in_b = b_from_a * point_in_a.
+  Eigen::Vector3d operator*(const Eigen::Vector3d& point_in_a) const {
+    return rotation_ * point_in_a + translation_;
+  }
+  /// Transforms the columns of a 3×N matrix.
+  Eigen::Matrix3Xd operator*(const Eigen::Matrix3Xd& points_in_a) const;
+  Eigen::Matrix3Xf TransformFloat(const Eigen::Matrix3Xf& points_in_a) const;
+
+ private:
+  Eigen::Matrix3d rotation_;
+  Eigen::Vector3d translation_;
+};
+
+/// Rotation angle of R_a · R_bᵀ in degrees (BOP `re`), in [0, 180].
+double RotationAngleDegrees(const Eigen::Matrix3d& R_a, const Eigen::Matrix3d& R_b);
+
+}  // namespace symfm6d::geometry

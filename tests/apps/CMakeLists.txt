@@ -1,0 +1,9 @@
+# The apps run as a user runs them: real processes, real files, exit codes.
+symfm6d_add_test(symfm6d_apps_tests
+  SOURCES apps_test.cc
+  DEPS nlohmann_json::nlohmann_json)
+add_dependencies(symfm6d_apps_tests symfm6d_pose_demo symfm6d_bench)
+target_compile_definitions(symfm6d_apps_tests PRIVATE SYMFM6D_APPS_DIR="${PROJECT_BINARY_DIR}/apps")
+
+# The formatting check is part of the suite.
+add_test(NAME format_check COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/format.sh --check)
