@@ -2,8 +2,10 @@
 
 #include "symfm6d/core/check.h"
 
+#include <algorithm>
 #include <cmath>
 #include <random>
+#include <vector>
 
 namespace symfm6d::geometry {
 
@@ -101,15 +103,18 @@ Eigen::Matrix3Xd FarthestPointSample(const Eigen::Matrix3Xd& points, int k) {
   Eigen::Index first = 0;
   (points.colwise() - centroid).colwise().squaredNorm().maxCoeff(&first);
   Eigen::Matrix3Xd out(3, k);
-  Eigen::VectorXd nearest =
-      (points.colwise() - points.col(first)).colwise().squaredNorm().transpose();
+  // Squared distance of every point to the nearest picked one.
+  std::vector<double> nearest(points.cols());
+  for (Eigen::Index j = 0; j < points.cols(); ++j) {
+    nearest[j] = (points.col(j) - points.col(first)).squaredNorm();
+  }
   out.col(0) = points.col(first);
   for (int i = 1; i < k; ++i) {
-    Eigen::Index next = 0;
-    nearest.maxCoeff(&next);
+    const Eigen::Index next = std::max_element(nearest.begin(), nearest.end()) - nearest.begin();
     out.col(i) = points.col(next);
-    nearest =
-        nearest.cwiseMin((points.colwise() - points.col(next)).colwise().squaredNorm().transpose());
+    for (Eigen::Index j = 0; j < points.cols(); ++j) {
+      nearest[j] = std::min(nearest[j], (points.col(j) - points.col(next)).squaredNorm());
+    }
   }
   return out;
 }
