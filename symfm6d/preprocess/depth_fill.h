@@ -1,0 +1,27 @@
+// Depth hole filling: our implementation of ip_basic's fill_in_multiscale (Ku et al., "In Defense
+// of Classical Image Processing"), with the parameters the references use for YCB-Video
+// (method_facts.md §2).
+#pragma once
+
+#include <opencv2/core.hpp>
+
+namespace symfm6d::preprocess {
+
+struct DepthFillOptions {
+  double max_depth = 3.0;        ///< Metres; depths are inverted as max_depth − d while filling.
+  double near_limit = 1.0;       ///< Metres: ≤ near_limit dilates with a 7×7 cross.
+  double medium_limit = 2.0;     ///< Metres: (near, medium] a 5×5 cross, beyond a 3×3 cross.
+  double valid_threshold = 0.1;  ///< Values ≤ this (metres, also after inversion) are empty.
+  bool extrapolate = false;      ///< Extend the top valid pixel of each column upwards.
+  bool bilateral = true;         ///< Final bilateral blur (d = 5, σ_colour 0.5, σ_space 2.0).
+  void Check() const;
+};
+
+/// Fills the holes of a depth image. depth: CV_32F, metres, 0 = missing (NaN and negative values
+/// count as missing). Returns a CV_32F image of the same size. Steps: invert, dilate by depth bins
+/// (far to near), close with a full 5×5 kernel, 5×5 median, dilate empty pixels below the top mask
+/// with a full 9×9 kernel, six masked 5×5 dilations, 5×5 median, bilateral blur, invert back.
+/// Throws on an empty image or a wrong type.
+cv::Mat FillDepthMultiscale(const cv::Mat& depth, const DepthFillOptions& options = {});
+
+}  // namespace symfm6d::preprocess
