@@ -1,0 +1,193 @@
+#include "symfm6d/preprocess/neighbours.h"
+
+#include "symfm6d/core/check.h"
+
+#include <nanoflann.hpp>
+
+namespace symfm6d::preprocess {
+namespace {
+
+struct CloudAdaptor {
+  const Eigen::Matrix3Xf* points;
+  size_t kdtree_get_point_count() const { return static_cast<size_t>(points->cols()); }
+  float kdtree_get_pt(size_t i, size_t dim) const {
+    return (*points)(static_cast<Eigen::Index>(dim), static_cast<Eigen::Index>(i));
+  }
+  template <class Box>
+  bool kdtree_get_bbox(Box&) const {
+    return false;
+  }
+};
+
+using Tree = nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<float, CloudAdaptor>,
+                                                 CloudAdaptor,
+                                                 3,
+                                                 uint32_t>;
+
+}  // namespace
+
+struct KdTree::Impl {
+  CloudAdaptor adaptor;
+  Tree tree;
+  explicit Impl(const Eigen::Matrix3Xf* points)
+      : adaptor{points}, tree(3, adaptor, nanoflann::KDTreeSingleIndexAdaptorParams(10)) {
+    tree.buildIndex();
+  }
+};
+
+KdTree::KdTree(const Eigen::Matrix3Xf& points) {
+  SYMFM6D_CHECK(points.cols() >= 1, "KdTree: empty cloud");
+  SYMFM6D_CHECK_FINITE(points, "KdTree: points");
+  impl_ = std::make_unique<Impl>(&points);
+}
+KdTree::~KdTree() = default;
+KdTree::KdTree(KdTree&&) noexcept = default;
+KdTree& KdTree::operator=(KdTree&&) noexcept = default;
+
+int64_t KdTree::size() const { return impl_->adaptor.points->cols(); }
+
+std::vector<int64_t> KdTree::Knn(const Eigen::Matrix3Xf& queries, int k) const {
+  SYMFM6D_CHECK(k >= 1 && k <= size(), "Knn: k = ", k, " but the cloud has ", size(), " points");
+  SYMFM6D_CHECK_FINITE(queries, "Knn: queries");
+  std::vector<int64_t> out(static_cast<size_t>(queries.cols()) * k);
+  std::vector<uint32_t> indices(k);
+  std::vector<float> distances(k);
+  for (Eigen::Index q = 0; q < queries.cols(); ++q) {
+    nanoflann::KNNResultSet<float, uint32_t> result(k);
+    result.init(indices.data(), distances.data());
+    impl_->tree.findNeighbors(result, queries.col(q).data(), nanoflann::SearchParams());
+    for (int j = 0; j < k; ++j) out[q * k + j] = indices[j];
+  }
+  return out;
+}
+
+std::vector<int64_t> KnnSearch(const Eigen::Matrix3Xf& support,
+                               const Eigen::Matrix3Xf& queries,
+                               int k) {
+  return KdTree(support).Knn(queries, k);
+}
+
+void PyramidOptions::Check() const {
+  SYMFM6D_CHECK(num_layers >= 1, "PyramidOptions.num_layers must be >= 1");
+  SYMFM6D_CHECK(sub_sampling >= 1, "PyramidOptions.sub_sampling must be >= 1");
+  SYMFM6D_CHECK(knn >= 1, "PyramidOptions.knn must be >= 1");
+}
+
+const Eigen::Matrix3Xf& PointPyramid::Kept(int layer) const {
+  SYMFM6D_CHECK(layer >= 0 && layer < static_cast<int>(xyz.size()), "PointPyramid: no layer ",
+                layer);
+  return layer + 1 < static_cast<int>(xyz.size()) ? xyz[layer + 1] : last_sub;
+}
+
+PointPyramid BuildPointPyramid(const Eigen::Matrix3Xf& cloud, const PyramidOptions& options) {
+  options.Check();
+  SYMFM6D_CHECK_FINITE(cloud, "BuildPointPyramid: cloud");
+  int64_t divisor = 1;
+  for (int i = 0; i < options.num_layers; ++i) divisor *= options.sub_sampling;
+  SYMFM6D_CHECK(cloud.cols() % divisor == 0, "BuildPointPyramid: ", cloud.cols(),
+                " points are not a multiple of ", divisor, " (sub_sampling^num_layers)");
+  PointPyramid pyramid;
+  Eigen::Matrix3Xf current = cloud;
+  for (int layer = 0; layer < options.num_layers; ++layer) {
+    const Eigen::Index n = current.cols(), kept = n / options.sub_sampling;
+    SYMFM6D_CHECK(n >= options.knn, "BuildPointPyramid: layer ", layer, " has ", n,
+                  " points, fewer than knn = ", options.knn);
+    const KdTree tree(current);
+    std::vector<int64_t> neighbours = tree.Knn(current, options.knn);
+    Eigen::Matrix3Xf sub(3, kept);
+    std::vector<int64_t> pool(static_cast<size_t>(kept) * options.knn);
+    for (Eigen::Index j = 0; j < kept; ++j) {
+      const Eigen::Index source = options.stride_sub_sampling ? j * options.sub_sampling : j;
+      sub.col(j) = current.col(source);
+      std::copy_n(neighbours.begin() + source * options.knn, options.knn,
+                  pool.begin() + j * options.knn);
+    }
+    pyramid.upsample.push_back(KnnSearch(sub, current, 1));
+    pyramid.xyz.push_back(current);
+    pyramid.neighbours.push_back(std::move(neighbours));
+    pyramid.pool.push_back(std::move(pool));
+    current = std::move(sub);
+  }
+  pyramid.last_sub = std::move(current);
+  return pyramid;
+}
+
+XyzMap XyzMap::Downsample(int stride) const {
+  SYMFM6D_CHECK(stride >= 1, "XyzMap::Downsample: stride must be >= 1");
+  SYMFM6D_CHECK(xyz.size() == static_cast<size_t>(width) * height * 3, "XyzMap: ", xyz.size(),
+                " values for ", width, "x", height);
+  XyzMap out;
+  out.width = (width + stride - 1) / stride;
+  out.height = (height + stride - 1) / stride;
+  out.xyz.resize(static_cast<size_t>(out.width) * out.height * 3);
+  for (int r = 0; r < out.height; ++r) {
+    for (int c = 0; c < out.width; ++c) {
+      const float* src = &xyz[(static_cast<size_t>(r) * stride * width + c * stride) * 3];
+      std::copy_n(src, 3, &out.xyz[(static_cast<size_t>(r) * out.width + c) * 3]);
+    }
+  }
+  return out;
+}
+
+Eigen::Matrix3Xf XyzMap::Points() const {
+  return Eigen::Map<const Eigen::Matrix3Xf>(xyz.data(), 3,
+                                            static_cast<Eigen::Index>(width) * height);
+}
+
+void FusionOptions::Check(int num_layers) const {
+  SYMFM6D_CHECK(pixels_per_point >= 1, "FusionOptions.pixels_per_point must be >= 1");
+  SYMFM6D_CHECK(static_cast<int>(encoder_strides.size()) == num_layers,
+                "FusionOptions: ", encoder_strides.size(), " encoder strides for ", num_layers,
+                " layers");
+  SYMFM6D_CHECK(static_cast<int>(decoder_strides.size()) <= num_layers - 1,
+                "FusionOptions: more decoder strides than decoder stages");
+}
+
+namespace {
+
+// r2p and p2r of one stage: `cloud` is the view-major stage cloud.
+StageFusionIndices StageIndices(const Eigen::Matrix3Xf& cloud,
+                                const std::vector<XyzMap>& maps,
+                                int stride,
+                                int pixels_per_point) {
+  const Eigen::Index views = static_cast<Eigen::Index>(maps.size());
+  SYMFM6D_CHECK(cloud.cols() % views == 0, "BuildFusionIndices: ", cloud.cols(),
+                " stage points for ", views, " views");
+  const Eigen::Index per_view = cloud.cols() / views;
+  const KdTree cloud_tree(cloud);
+  StageFusionIndices out;
+  for (Eigen::Index v = 0; v < views; ++v) {
+    const Eigen::Matrix3Xf pixels = maps[v].Downsample(stride).Points();
+    const KdTree pixel_tree(pixels);
+    out.r2p.push_back(pixel_tree.Knn(cloud.middleCols(v * per_view, per_view), pixels_per_point));
+    out.p2r.push_back(cloud_tree.Knn(pixels, 1));
+  }
+  return out;
+}
+
+}  // namespace
+
+FusionIndices BuildFusionIndices(const PointPyramid& pyramid,
+                                 const std::vector<XyzMap>& maps,
+                                 const FusionOptions& options) {
+  const int layers = static_cast<int>(pyramid.xyz.size());
+  options.Check(layers);
+  SYMFM6D_CHECK(!maps.empty(), "BuildFusionIndices: no XYZ maps");
+  for (size_t v = 0; v < maps.size(); ++v) {
+    SYMFM6D_CHECK(maps[v].width == maps[0].width && maps[v].height == maps[0].height,
+                  "BuildFusionIndices: view ", v, " is ", maps[v].width, "x", maps[v].height,
+                  " but view 0 is ", maps[0].width, "x", maps[0].height);
+  }
+  FusionIndices out;
+  for (int i = 0; i < layers; ++i) {
+    out.encoder.push_back(
+        StageIndices(pyramid.Kept(i), maps, options.encoder_strides[i], options.pixels_per_point));
+  }
+  for (size_t j = 0; j < options.decoder_strides.size(); ++j) {
+    out.decoder.push_back(StageIndices(pyramid.xyz[layers - 1 - j], maps,
+                                       options.decoder_strides[j], options.pixels_per_point));
+  }
+  return out;
+}
+
+}  // namespace symfm6d::preprocess
