@@ -4,7 +4,7 @@
 #   geometry  rigid transforms, cameras, depth, pose fitting, mean shift, symmetries (Eigen)
 #   eval      ADD, ADD-S, AUC, BOP errors                               (Eigen, nanoflann)
 #   tensor    tensor checks, devices, torch seeding, Eigen <-> torch    (torch)
-#   preprocess depth hole filling, normals, point pyramid and fusion indices (OpenCV, nanoflann)
+#   preprocess depth filling, normals, sampling, targets, point pyramid, fusion indices (OpenCV, nanoflann)
 #   io        YCB-Video, MV-YCB SymMovCam and BOP readers, image and .mat I/O (OpenCV, matio)
 add_subdirectory(core)
 add_subdirectory(geometry)
