@@ -1,0 +1,15 @@
+# A small network for CPU smoke runs and tests (symfm6d::models::ModelOptions).
+# The image stream keeps the ResNet/PSP channel widths (they define the fusion sizes), so the
+# saving comes from ResNet-18, narrower RandLA layers and heads. Use small inputs with it, e.g.
+# 120x160 images and 1,280 points per view (H, W multiples of 8; points per view a multiple
+# of 256).
+model: symfm6d          # "symfm6d" (any number of views) or "ffb6d" (one view)
+n_classes: 22           # YCB-Video: 21 objects + background
+n_keypoints: 8
+resnet_depth: 18        # 18 or 34
+randla_widths: [16, 32, 64, 128]    # layer i outputs 2*d_out[i] channels; entries must be even
+point_features: 9
+knn: 16
+head_width: 64
+psp_dropout: 0.3
+up_dropout: 0.15

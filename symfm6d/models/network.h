@@ -1,0 +1,123 @@
+// The FFB6D / SyMFM6D pose network: a ResNet+PSPNet image stream and a RandLA-Net point stream
+// with bidirectional fusion after every encoder and decoder stage, and three per-point heads.
+//
+// Parameter and buffer names equal the reference `state_dict()` names, e.g.
+// `cnn_ds_stages.0.0.conv1.weight`, `rndla_ds_stages.2.lfa.att_pooling_1.fc.weight`,
+// `ds_fuse_r2p_pre_layers.3.normlayer.bn.running_var`, `kp_ofst_layer.3.conv.bias`. The PSPNet
+// `final` 1×1 conv is one module registered under `cnn_up_stages.2.0` and `cnn_up_stages.3.1`,
+// so `named_parameters()` lists its two tensors under both names (as the reference state dict
+// does) while `parameters()` holds them twice too: count unique tensors with
+// `CountUniqueParameters`. SyMFM6D's unused `ds_compress_r2p_layers` / `up_compress_r2p_layers`
+// are not created.
+//
+// Multi-view: `rgb` [B, V, 3, H, W] runs through the CNN as B·V images; one RandLA-Net runs over
+// the fused cloud (all views' points, view-major); pixel→point gathers read each point's own
+// view; point→pixel takes the nearest point of the fused cloud. V = 1 is FFB6D.
+#pragma once
+
+#include "symfm6d/models/layers.h"
+#include "symfm6d/models/options.h"
+
+#include <torch/torch.h>
+
+#include <array>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace symfm6d::models {
+
+/// Encoder layers of the point stream (and CNN encoder stages).
+inline constexpr int kNumLayers = 4;
+/// Decoder stages with fusion.
+inline constexpr int kNumUpFusions = 3;
+/// CNN strides of the encoder stages (`ds_sr`) and of the fused decoder stages.
+inline constexpr std::array<int64_t, kNumLayers> kEncoderStrides = {4, 8, 8, 8};
+inline constexpr std::array<int64_t, kNumUpFusions> kDecoderStrides = {4, 2, 2};
+
+/// Network inputs under the reference key names: member `cld_xyz[i]` is input `cld_xyz{i}`.
+/// Notation: V views, N_v points per view, N = V·N_v, N_i = N / 4^i, n_i = N_v / 4^i,
+/// K neighbours (16), h_s·w_s the size of the stride-s pixel map. Single-view tensors may omit
+/// the V axis (FFB6D layout); the forward treats them as V = 1. Index tensors are int64 (int32
+/// is converted) and count from 0; pixel indices are row-major in their own view's map.
+struct ModelInput {
+  torch::Tensor rgb;          ///< [B, V, 3, H, W] or [B, 3, H, W], float 0..255, not normalised.
+  torch::Tensor cld_rgb_nrm;  ///< [B, C_in, N] per-point features (xyz, rgb, normal).
+  std::array<torch::Tensor, kNumLayers> cld_xyz;            ///< [B, N_i, 3].
+  std::array<torch::Tensor, kNumLayers> cld_nei_idx;        ///< [B, N_i, K] within layer i.
+  std::array<torch::Tensor, kNumLayers> cld_sub_idx;        ///< [B, N_{i+1}, K] pooling rows.
+  std::array<torch::Tensor, kNumLayers> cld_interp_idx;     ///< [B, N_i, 1] into layer i+1.
+  std::array<torch::Tensor, kNumLayers> r2p_ds_nei_idx;     ///< [B, V, n_{i+1}, K] pixels.
+  std::array<torch::Tensor, kNumLayers> p2r_ds_nei_idx;     ///< [B, V, h_s·w_s, 1] into N_{i+1}.
+  std::array<torch::Tensor, kNumUpFusions> r2p_up_nei_idx;  ///< [B, V, n_{3-j}, K] pixels.
+  std::array<torch::Tensor, kNumUpFusions> p2r_up_nei_idx;  ///< [B, V, h_s·w_s, 1] into N_{3-j}.
+  torch::Tensor choose;  ///< [B, V, 1, N_v] or [B, 1, N]: full-resolution pixel of each point.
+
+  /// Builds the input from a dict with the reference key names (extra keys are ignored, a
+  /// missing key throws naming it).
+  static ModelInput FromDict(const c10::Dict<std::string, torch::Tensor>& dict);
+  /// The same from the GenericDict that `torch::pickle_load` returns for a torch.save'd dict.
+  static ModelInput FromGenericDict(const c10::Dict<c10::IValue, c10::IValue>& dict);
+  /// Every tensor under its reference key name, in the order the reference forward reads them.
+  c10::Dict<std::string, torch::Tensor> ToDict() const;
+  /// A copy with every tensor moved to `device`.
+  ModelInput To(const torch::Device& device) const;
+};
+
+/// Network outputs (reference names in brackets).
+struct ModelOutput {
+  torch::Tensor seg_logits;   ///< [B, C, N] class logits, no softmax (`pred_rgbd_segs`).
+  torch::Tensor kp_offsets;   ///< [B, K_kp, N, 3] point − keypoint (`pred_kp_ofs`).
+  torch::Tensor ctr_offsets;  ///< [B, 1, N, 3] point − centre (`pred_ctr_ofs`).
+};
+
+/// Random but valid inputs (uniform features and indices in range), e.g. for tests and timing.
+/// Multi-view layout (V axis present) unless `single_view_layout` (then `views` must be 1).
+/// Requires H, W divisible by 8 and `points_per_view` divisible by 256.
+ModelInput RandomModelInput(int64_t batch,
+                            int64_t views,
+                            int64_t height,
+                            int64_t width,
+                            int64_t points_per_view,
+                            int64_t knn = 16,
+                            int64_t point_features = 9,
+                            bool single_view_layout = false);
+
+/// The FFB6D / SyMFM6D network.
+class PoseNetImpl : public torch::nn::Module {
+ public:
+  /// Throws symfm6d::core::Error naming the first invalid option.
+  explicit PoseNetImpl(const ModelOptions& options);
+  /// Checks the input shapes (throws naming the offending key) and runs the network.
+  ModelOutput forward(const ModelInput& input);
+  void pretty_print(std::ostream& stream) const override;
+
+  const ModelOptions& options() const { return options_; }
+
+ private:
+  ModelOptions options_;
+  torch::nn::Sequential cnn_pre_{nullptr};
+  ConvBnAct rndla_pre_{nullptr};
+  std::vector<Chain> cnn_ds_, cnn_up_;
+  std::vector<DilatedResBlock> rndla_ds_;
+  std::vector<ConvBnAct> rndla_up_;
+  std::vector<ConvBnAct> ds_r2p_pre_, ds_r2p_fuse_, ds_p2r_pre_, ds_p2r_fuse_;
+  std::vector<ConvBnAct> up_r2p_pre_, up_r2p_fuse_, up_p2r_pre_, up_p2r_fuse_;
+  torch::nn::Sequential seg_head_{nullptr}, ctr_head_{nullptr}, kp_head_{nullptr};
+};
+TORCH_MODULE(PoseNet);
+
+/// Throws symfm6d::core::Error naming the first invalid option.
+void ValidateModelOptions(const ModelOptions& options);
+
+/// Number of distinct parameter tensors' elements (shared tensors counted once).
+int64_t CountUniqueParameters(const torch::nn::Module& module);
+
+/// Names accepted by `CreateModel`, in table order: "symfm6d", "ffb6d".
+std::vector<std::string> ModelNames();
+
+/// "symfm6d": any number of views (multi_view = true). "ffb6d": one view (multi_view = false).
+/// Other fields of `options` are used as given. An unknown name throws listing the known ones.
+PoseNet CreateModel(const std::string& name, const ModelOptions& options = ModelOptions());
+
+}  // namespace symfm6d::models

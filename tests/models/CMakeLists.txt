@@ -1,0 +1,4 @@
+symfm6d_add_test(symfm6d_models_tests
+  SOURCES models_test.cc parity_test.cc
+  DEPS symfm6d_models nlohmann_json::nlohmann_json
+  TORCH)
