@@ -4,6 +4,9 @@
 
 #include <nanoflann.hpp>
 
+#include <map>
+#include <utility>
+
 namespace symfm6d::preprocess {
 namespace {
 
@@ -145,22 +148,42 @@ void FusionOptions::Check(int num_layers) const {
 
 namespace {
 
+// The stride-s pixel clouds and their trees of every view, built once per stride.
+class PixelTrees {
+ public:
+  explicit PixelTrees(const std::vector<XyzMap>& maps) : maps_(maps) {}
+  struct Entry {
+    Eigen::Matrix3Xf pixels;
+    std::unique_ptr<KdTree> tree;
+  };
+  const Entry& Get(size_t view, int stride) {
+    auto& slot = cache_[{view, stride}];
+    if (!slot) {
+      slot = std::make_unique<Entry>();
+      slot->pixels = maps_[view].Downsample(stride).Points();
+      slot->tree = std::make_unique<KdTree>(slot->pixels);
+    }
+    return *slot;
+  }
+
+ private:
+  const std::vector<XyzMap>& maps_;
+  std::map<std::pair<size_t, int>, std::unique_ptr<Entry>> cache_;
+};
+
 // r2p and p2r of one stage: `cloud` is the view-major stage cloud.
-StageFusionIndices StageIndices(const Eigen::Matrix3Xf& cloud,
-                                const std::vector<XyzMap>& maps,
-                                int stride,
+StageFusionIndices StageIndices(const Eigen::Matrix3Xf& cloud, PixelTrees* trees, size_t views, int stride,
                                 int pixels_per_point) {
-  const Eigen::Index views = static_cast<Eigen::Index>(maps.size());
-  SYMFM6D_CHECK(cloud.cols() % views == 0, "BuildFusionIndices: ", cloud.cols(),
+  SYMFM6D_CHECK(cloud.cols() % static_cast<Eigen::Index>(views) == 0, "BuildFusionIndices: ", cloud.cols(),
                 " stage points for ", views, " views");
-  const Eigen::Index per_view = cloud.cols() / views;
+  const Eigen::Index per_view = cloud.cols() / static_cast<Eigen::Index>(views);
   const KdTree cloud_tree(cloud);
   StageFusionIndices out;
-  for (Eigen::Index v = 0; v < views; ++v) {
-    const Eigen::Matrix3Xf pixels = maps[v].Downsample(stride).Points();
-    const KdTree pixel_tree(pixels);
-    out.r2p.push_back(pixel_tree.Knn(cloud.middleCols(v * per_view, per_view), pixels_per_point));
-    out.p2r.push_back(cloud_tree.Knn(pixels, 1));
+  for (size_t v = 0; v < views; ++v) {
+    const PixelTrees::Entry& pixels = trees->Get(v, stride);
+    out.r2p.push_back(
+        pixels.tree->Knn(cloud.middleCols(static_cast<Eigen::Index>(v) * per_view, per_view), pixels_per_point));
+    out.p2r.push_back(cloud_tree.Knn(pixels.pixels, 1));
   }
   return out;
 }
@@ -175,16 +198,17 @@ FusionIndices BuildFusionIndices(const PointPyramid& pyramid,
   SYMFM6D_CHECK(!maps.empty(), "BuildFusionIndices: no XYZ maps");
   for (size_t v = 0; v < maps.size(); ++v) {
     SYMFM6D_CHECK(maps[v].width == maps[0].width && maps[v].height == maps[0].height,
-                  "BuildFusionIndices: view ", v, " is ", maps[v].width, "x", maps[v].height,
-                  " but view 0 is ", maps[0].width, "x", maps[0].height);
+                  "BuildFusionIndices: view ", v, " is ", maps[v].width, "x", maps[v].height, " but view 0 is ",
+                  maps[0].width, "x", maps[0].height);
   }
+  PixelTrees trees(maps);
   FusionIndices out;
   for (int i = 0; i < layers; ++i) {
     out.encoder.push_back(
-        StageIndices(pyramid.Kept(i), maps, options.encoder_strides[i], options.pixels_per_point));
+        StageIndices(pyramid.Kept(i), &trees, maps.size(), options.encoder_strides[i], options.pixels_per_point));
   }
   for (size_t j = 0; j < options.decoder_strides.size(); ++j) {
-    out.decoder.push_back(StageIndices(pyramid.xyz[layers - 1 - j], maps,
+    out.decoder.push_back(StageIndices(pyramid.xyz[layers - 1 - j], &trees, maps.size(),
                                        options.decoder_strides[j], options.pixels_per_point));
   }
   return out;
