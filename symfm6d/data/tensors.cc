@@ -1,0 +1,143 @@
+#include "symfm6d/data/tensors.h"
+
+#include "symfm6d/core/check.h"
+#include "symfm6d/tensor/tensor.h"
+
+namespace symfm6d::data {
+namespace {
+
+torch::Tensor IndexTensor(const std::vector<int64_t>& values, std::vector<int64_t> shape) {
+  return torch::from_blob(const_cast<int64_t*>(values.data()), shape, torch::kInt64).clone();
+}
+
+// [V, rows, k] from one index array per view.
+torch::Tensor StackViews(const std::vector<std::vector<int64_t>>& per_view, int64_t k) {
+  std::vector<torch::Tensor> views;
+  for (const std::vector<int64_t>& v : per_view) {
+    views.push_back(IndexTensor(v, {static_cast<int64_t>(v.size()) / k, k}));
+  }
+  return torch::stack(views);
+}
+
+torch::Tensor Points(const Eigen::Matrix3Xf& points) {
+  return tensor::PointsToTensor(points).unsqueeze(0);
+}
+
+// A row-major Eigen matrix copy of `m` as a float tensor of `shape` (N × cols data).
+torch::Tensor RowMajor(const Eigen::MatrixXf& m, std::vector<int64_t> shape) {
+  const Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> r = m;
+  return torch::from_blob(const_cast<float*>(r.data()), shape, torch::kFloat32).clone();
+}
+
+void CheckSame(const torch::Tensor& a, const torch::Tensor& b, const char* name) {
+  SYMFM6D_CHECK(a.sizes().slice(1) == b.sizes().slice(1), "Collate: ", name, " has shape ",
+                tensor::ShapeString(a.sizes()), " in the first batch but ",
+                tensor::ShapeString(b.sizes()), " in another");
+}
+
+}  // namespace
+
+Batch ToBatch(const preprocess::Sample& sample) {
+  const int64_t views = sample.num_views, n = sample.points_per_view, total = views * n;
+  const int64_t k = 16;
+  SYMFM6D_CHECK(views >= 1 && static_cast<int64_t>(sample.rgb.size()) == views,
+                "ToBatch: ", sample.rgb.size(), " images for ", views, " views");
+  Batch batch;
+  models::ModelInput& in = batch.input;
+  std::vector<torch::Tensor> images;
+  for (const cv::Mat& rgb : sample.rgb) {
+    SYMFM6D_CHECK(rgb.type() == CV_8UC3 && rgb.isContinuous(),
+                  "ToBatch: images must be continuous CV_8UC3");
+    images.push_back(torch::from_blob(rgb.data, {rgb.rows, rgb.cols, 3}, torch::kUInt8)
+                         .permute({2, 0, 1})
+                         .to(torch::kFloat32));
+  }
+  in.rgb = torch::stack(images).unsqueeze(0);
+  in.cld_rgb_nrm = RowMajor(sample.features, {1, 9, total});
+  const preprocess::PointPyramid& p = sample.pyramid;
+  for (int i = 0; i < models::kNumLayers; ++i) {
+    const int64_t rows = p.xyz[i].cols();
+    in.cld_xyz[i] = Points(p.xyz[i]);
+    in.cld_nei_idx[i] = IndexTensor(p.neighbours[i], {1, rows, k});
+    in.cld_sub_idx[i] = IndexTensor(p.pool[i], {1, rows / 4, k});
+    in.cld_interp_idx[i] = IndexTensor(p.upsample[i], {1, rows, 1});
+    in.r2p_ds_nei_idx[i] = StackViews(sample.fusion.encoder[i].r2p, k).unsqueeze(0);
+    in.p2r_ds_nei_idx[i] = StackViews(sample.fusion.encoder[i].p2r, 1).unsqueeze(0);
+  }
+  for (int j = 0; j < models::kNumUpFusions; ++j) {
+    in.r2p_up_nei_idx[j] = StackViews(sample.fusion.decoder[j].r2p, k).unsqueeze(0);
+    in.p2r_up_nei_idx[j] = StackViews(sample.fusion.decoder[j].p2r, 1).unsqueeze(0);
+  }
+  std::vector<torch::Tensor> choose;
+  for (const std::vector<int32_t>& c : sample.choose) {
+    choose.push_back(
+        torch::from_blob(const_cast<int32_t*>(c.data()), {1, n}, torch::kInt32).to(torch::kInt64));
+  }
+  in.choose = torch::stack(choose).unsqueeze(0);
+
+  const preprocess::PointTargets& t = sample.targets;
+  const int64_t kps = t.num_keypoints, s = t.num_hypotheses;
+  Targets& out = batch.targets;
+  out.labels = torch::from_blob(const_cast<int32_t*>(t.labels.data()), {1, total}, torch::kInt32)
+                   .to(torch::kInt64);
+  out.kp_offsets = RowMajor(t.kp_offsets, {1, total, kps, 3});
+  out.ctr_offsets = RowMajor(t.ctr_offsets, {1, total, 1, 3});
+  out.sym_kp_offsets = RowMajor(t.sym_kp_offsets, {1, total, s, kps, 3});
+  out.sym_ctr_offsets = RowMajor(t.sym_ctr_offsets, {1, total, s, 3});
+  const Eigen::Matrix<uint8_t, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> valid = t.sym_valid;
+  out.sym_valid = torch::from_blob(const_cast<uint8_t*>(valid.data()), {1, total, s}, torch::kUInt8)
+                      .to(torch::kBool);
+  return batch;
+}
+
+Batch Collate(const std::vector<Batch>& batches) {
+  SYMFM6D_CHECK(!batches.empty(), "Collate: no batches");
+  const c10::Dict<std::string, torch::Tensor> first = batches[0].input.ToDict();
+  std::vector<c10::Dict<std::string, torch::Tensor>> dicts;
+  for (const Batch& b : batches) dicts.push_back(b.input.ToDict());
+  c10::Dict<std::string, torch::Tensor> merged;
+  for (const auto& entry : first) {
+    std::vector<torch::Tensor> parts;
+    for (const auto& d : dicts) {
+      CheckSame(entry.value(), d.at(entry.key()), entry.key().c_str());
+      parts.push_back(d.at(entry.key()));
+    }
+    merged.insert(entry.key(), torch::cat(parts));
+  }
+  Batch out;
+  out.input = models::ModelInput::FromDict(merged);
+  auto cat = [&](torch::Tensor Targets::*member, const char* name) {
+    std::vector<torch::Tensor> parts;
+    for (const Batch& b : batches) {
+      CheckSame(batches[0].targets.*member, b.targets.*member, name);
+      parts.push_back(b.targets.*member);
+    }
+    out.targets.*member = torch::cat(parts);
+  };
+  cat(&Targets::labels, "labels");
+  cat(&Targets::kp_offsets, "kp_offsets");
+  cat(&Targets::ctr_offsets, "ctr_offsets");
+  cat(&Targets::sym_kp_offsets, "sym_kp_offsets");
+  cat(&Targets::sym_ctr_offsets, "sym_ctr_offsets");
+  cat(&Targets::sym_valid, "sym_valid");
+  return out;
+}
+
+Batch ToDevice(const Batch& batch, const torch::Device& device) {
+  Batch out;
+  out.input = batch.input.To(device);
+  auto move = [&](const torch::Tensor& t) {
+    if (device.is_cuda() && t.device().is_cpu())
+      return t.pin_memory().to(device, /*non_blocking=*/true);
+    return t.to(device);
+  };
+  out.targets.labels = move(batch.targets.labels);
+  out.targets.kp_offsets = move(batch.targets.kp_offsets);
+  out.targets.ctr_offsets = move(batch.targets.ctr_offsets);
+  out.targets.sym_kp_offsets = move(batch.targets.sym_kp_offsets);
+  out.targets.sym_ctr_offsets = move(batch.targets.sym_ctr_offsets);
+  out.targets.sym_valid = move(batch.targets.sym_valid);
+  return out;
+}
+
+}  // namespace symfm6d::data
