@@ -1,0 +1,105 @@
+#include "symfm6d/losses/losses.h"
+
+#include "symfm6d/core/check.h"
+#include "symfm6d/tensor/tensor.h"
+
+namespace symfm6d::losses {
+
+void LossOptions::Check() const {
+  SYMFM6D_CHECK(seg_weight >= 0 && kp_weight >= 0 && ctr_weight >= 0,
+                "LossOptions: weights must be >= 0");
+  SYMFM6D_CHECK(focal_gamma >= 0, "LossOptions.focal_gamma must be >= 0, got ", focal_gamma);
+}
+
+torch::Tensor FocalLoss(const torch::Tensor& logits, const torch::Tensor& labels, double gamma) {
+  SYMFM6D_CHECK_SHAPE(logits, {-1, -1, -1});
+  SYMFM6D_CHECK_SHAPE(labels, {logits.size(0), logits.size(2)});
+  const torch::Tensor log_p =
+      torch::log_softmax(logits, 1).gather(1, labels.unsqueeze(1)).squeeze(1);
+  const torch::Tensor p = log_p.exp();
+  return (-(1 - p).pow(gamma) * log_p).mean();
+}
+
+torch::Tensor OffsetL1Loss(const torch::Tensor& pred,
+                           const torch::Tensor& target,
+                           const torch::Tensor& labels) {
+  SYMFM6D_CHECK_SHAPE(pred, {-1, -1, -1, 3});
+  SYMFM6D_CHECK(pred.sizes() == target.sizes(), "OffsetL1Loss: prediction ",
+                tensor::ShapeString(pred.sizes()), " vs target ",
+                tensor::ShapeString(target.sizes()));
+  SYMFM6D_CHECK_SHAPE(labels, {pred.size(0), pred.size(1)});
+  const torch::Tensor foreground = (labels > 0).to(pred.dtype());                // [B, N]
+  const torch::Tensor per_point = (pred - target).abs().sum(3);                  // [B, N, K]
+  const torch::Tensor numerator = (per_point * foreground.unsqueeze(2)).sum(1);  // [B, K]
+  const torch::Tensor denominator = foreground.sum(1, /*keepdim=*/true) + 1e-3;  // [B, 1]
+  return (numerator / denominator).sum();
+}
+
+torch::Tensor ChooseHypotheses(const torch::Tensor& pred,
+                               const torch::Tensor& sym_targets,
+                               const torch::Tensor& sym_valid,
+                               const torch::Tensor& labels) {
+  torch::NoGradGuard no_grad;
+  const int64_t b = pred.size(0), n = pred.size(1), s = sym_targets.size(2);
+  SYMFM6D_CHECK_SHAPE(sym_targets, {b, n, -1, pred.size(2), 3});
+  SYMFM6D_CHECK_SHAPE(sym_valid, {b, n, s});
+  // Per point and hypothesis: Σ_k ‖pred − target_s‖₂.
+  const torch::Tensor distance = (pred.unsqueeze(2) - sym_targets).norm(2, 4).sum(3);  // [B, N, S]
+  torch::Tensor chosen = torch::zeros({b, n}, torch::kInt64);
+  const torch::Tensor labels_cpu = labels.to(torch::kCPU);
+  for (int64_t i = 0; i < b; ++i) {
+    const torch::Tensor classes = std::get<0>(torch::_unique(labels_cpu[i]));
+    for (int64_t c = 0; c < classes.size(0); ++c) {
+      const int64_t label = classes[c].item<int64_t>();
+      if (label <= 0) continue;
+      const torch::Tensor mask = (labels[i] == label);
+      const torch::Tensor object_valid =
+          sym_valid[i].index({mask}).all(0);                   // Valid for all its points.
+      torch::Tensor score = distance[i].index({mask}).sum(0);  // [S]
+      score = torch::where(object_valid, score, torch::full_like(score, INFINITY));
+      const int64_t best = score.argmin().item<int64_t>();
+      chosen[i].index_put_({mask.to(torch::kCPU)}, best);
+    }
+  }
+  return chosen.to(pred.device());
+}
+
+LossTerms ComputeLoss(const models::ModelOutput& output,
+                      const data::Targets& targets,
+                      const LossOptions& options) {
+  options.Check();
+  LossTerms terms;
+  terms.seg = FocalLoss(output.seg_logits, targets.labels, options.focal_gamma);
+  const torch::Tensor kp_pred = output.kp_offsets.permute({0, 2, 1, 3});    // [B, N, K, 3]
+  const torch::Tensor ctr_pred = output.ctr_offsets.permute({0, 2, 1, 3});  // [B, N, 1, 3]
+  const int64_t b = kp_pred.size(0), n = kp_pred.size(1);
+  const int64_t s = targets.sym_kp_offsets.size(2);
+  const torch::Tensor sym_ctr = targets.sym_ctr_offsets.view({b, n, s, 1, 3});
+  torch::Tensor ctr_choice;
+  if (options.symmetry_aware) {
+    // As the reference: the keypoints and the centre each take their closest hypothesis.
+    terms.chosen_hypothesis = ChooseHypotheses(kp_pred.detach(), targets.sym_kp_offsets,
+                                               targets.sym_valid, targets.labels);
+    ctr_choice = ChooseHypotheses(ctr_pred.detach(), sym_ctr, targets.sym_valid, targets.labels);
+  } else {
+    terms.chosen_hypothesis =
+        torch::zeros({b, n}, torch::TensorOptions().dtype(torch::kInt64).device(kp_pred.device()));
+    ctr_choice = terms.chosen_hypothesis;
+  }
+  // Gather every point's chosen target: [B, N, S, K, 3] → [B, N, K, 3].
+  const torch::Tensor kp_target =
+      targets.sym_kp_offsets
+          .gather(
+              2,
+              terms.chosen_hypothesis.view({b, n, 1, 1, 1}).expand({b, n, 1, kp_pred.size(2), 3}))
+          .squeeze(2);
+  const torch::Tensor ctr_target =
+      sym_ctr.gather(2, ctr_choice.view({b, n, 1, 1, 1}).expand({b, n, 1, 1, 3})).squeeze(2);
+  terms.kp = OffsetL1Loss(kp_pred, kp_target, targets.labels);
+  terms.ctr = OffsetL1Loss(ctr_pred, ctr_target, targets.labels);
+  terms.total = options.seg_weight * terms.seg + options.kp_weight * terms.kp +
+                options.ctr_weight * terms.ctr;
+  return terms;
+}
+
+}  // namespace symfm6d::losses

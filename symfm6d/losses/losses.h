@@ -1,0 +1,60 @@
+// The training objective (method_facts.md §3): focal loss on the segmentation, L1 losses on the
+// keypoint and centre offsets normalised by the number of foreground points, and the paper's
+// symmetry-aware keypoint loss, which compares each object's prediction with the closest of its
+// symmetry hypotheses.
+#pragma once
+
+#include "symfm6d/data/tensors.h"
+#include "symfm6d/models/network.h"
+
+#include <torch/torch.h>
+
+namespace symfm6d::losses {
+
+struct LossOptions {
+  /// The reference code weights segmentation 2, keypoints 1, centre 1 (train_ycb.py /
+  /// lightning_train.py); the paper's text puts the 2 on the keypoint term instead.
+  double seg_weight = 2.0;
+  double kp_weight = 1.0;
+  double ctr_weight = 1.0;
+  double focal_gamma = 2.0;
+  /// The symmetry-aware keypoint (and centre) loss. Off: hypothesis 0 (the annotated pose) is
+  /// the target of every object, through the same code path.
+  bool symmetry_aware = true;
+  void Check() const;
+};
+
+struct LossTerms {
+  torch::Tensor total;         ///< Scalar: the weighted sum, differentiable.
+  torch::Tensor seg, kp, ctr;  ///< Scalars, unweighted.
+  /// [B, N] int64: the hypothesis chosen for every point's object (0 for background or with
+  /// symmetry_aware off).
+  torch::Tensor chosen_hypothesis;
+};
+
+/// Focal loss −(1 − p_t)^γ·log p_t averaged over every point of the batch.
+/// logits: [B, C, N]; labels: [B, N] int64 in [0, C).
+torch::Tensor FocalLoss(const torch::Tensor& logits, const torch::Tensor& labels, double gamma);
+
+/// The reference's of_l1_loss: for every batch element b and keypoint k,
+/// Σ_{foreground points} Σ_xyz |pred − target| / (number of foreground points + 1e-3), summed over
+/// b and k. pred, target: [B, N, K, 3]; labels: [B, N] (foreground = label > 0).
+torch::Tensor OffsetL1Loss(const torch::Tensor& pred,
+                           const torch::Tensor& target,
+                           const torch::Tensor& labels);
+
+/// For every batch element and every object (points sharing a class id), the hypothesis s that
+/// minimises Σ_points Σ_k ‖pred − target_s‖₂ over the valid ones, without gradient.
+/// pred: [B, N, K, 3]; sym_targets: [B, N, S, K, 3]; sym_valid: [B, N, S]; labels: [B, N].
+/// Returns [B, N] int64 (0 on background).
+torch::Tensor ChooseHypotheses(const torch::Tensor& pred,
+                               const torch::Tensor& sym_targets,
+                               const torch::Tensor& sym_valid,
+                               const torch::Tensor& labels);
+
+/// The whole objective for a network output and a batch's targets.
+LossTerms ComputeLoss(const models::ModelOutput& output,
+                      const data::Targets& targets,
+                      const LossOptions& options);
+
+}  // namespace symfm6d::losses
