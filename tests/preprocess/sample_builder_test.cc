@@ -1,8 +1,8 @@
 #include "symfm6d/preprocess/sample_builder.h"
 
-#include <gtest/gtest.h>
-
 #include "symfm6d/core/check.h"
+
+#include <gtest/gtest.h>
 
 namespace symfm6d::preprocess {
 namespace {
@@ -12,9 +12,9 @@ ViewInput TopDownView(const Eigen::Vector2d& xy, double height, double yaw, uint
   ViewInput view;
   view.camera = {90.0, 90.0, 39.5, 29.5, 80, 60};
   const Eigen::Matrix3d down = Eigen::Vector3d(1, -1, -1).asDiagonal();
-  view.world_from_cam = geometry::Rigid3d(
-      Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix() * down,
-      Eigen::Vector3d(xy.x(), xy.y(), height));
+  view.world_from_cam =
+      geometry::Rigid3d(Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix() * down,
+                        Eigen::Vector3d(xy.x(), xy.y(), height));
   view.depth = cv::Mat(60, 80, CV_32F, cv::Scalar(static_cast<float>(height)));
   view.rgb = cv::Mat(60, 80, CV_8UC3, cv::Scalar(shade, 2 * shade, 3 * shade));
   view.object_index = cv::Mat(60, 80, CV_32S, cv::Scalar(-1));
@@ -37,7 +37,8 @@ ObjectTarget Object() {
 }
 
 TEST(BuildSample, FusesViewsIntoView0sFrame) {
-  std::vector<ViewInput> views = {TopDownView({0, 0}, 0.7, 0.0, 10), TopDownView({0.1, -0.05}, 0.8, 0.6, 20)};
+  std::vector<ViewInput> views = {TopDownView({0, 0}, 0.7, 0.0, 10),
+                                  TopDownView({0.1, -0.05}, 0.8, 0.6, 20)};
   views[1].depth(cv::Rect(5, 5, 10, 10)).setTo(0.f);  // A hole, filled by ip_basic.
   std::mt19937_64 rng(1);
   const std::optional<Sample> sample = BuildSample(views, {Object()}, SmallOptions(), rng);
@@ -48,7 +49,8 @@ TEST(BuildSample, FusesViewsIntoView0sFrame) {
   // Every fused point lies on the world plane z = 0.
   const geometry::Rigid3d& world_from_cam0 = views[0].world_from_cam;
   for (Eigen::Index i = 0; i < sample->points.cols(); ++i) {
-    const Eigen::Vector3d world = world_from_cam0 * Eigen::Vector3d(sample->points.col(i).cast<double>());
+    const Eigen::Vector3d world =
+        world_from_cam0 * Eigen::Vector3d(sample->points.col(i).cast<double>());
     ASSERT_NEAR(world.z(), 0.0, 1e-5) << "point " << i;
   }
   // Features: xyz | rgb | normal. The plane faces camera 0: normal (0, 0, -1) in view 0's frame.
@@ -80,7 +82,8 @@ TEST(BuildSample, TargetsComeFromView0sGroundTruth) {
     EXPECT_EQ(sample->targets.labels[i], inside ? 5 : 0);
     if (!inside) continue;
     ++on_object;
-    const Eigen::Vector3f kp0 = sample->points.col(i) - sample->targets.kp_offsets.block<1, 3>(i, 0).transpose();
+    const Eigen::Vector3f kp0 =
+        sample->points.col(i) - sample->targets.kp_offsets.block<1, 3>(i, 0).transpose();
     EXPECT_LT((kp0 - Eigen::Vector3f(0.03f, 0, 0.7f)).norm(), 1e-6);
   }
   EXPECT_GT(on_object, 50);
@@ -94,7 +97,8 @@ TEST(BuildSample, TooFewValidPixelsAndBadViews) {
   options.fill_depth = false;
   std::mt19937_64 rng(3);
   EXPECT_FALSE(BuildSample(views, {}, options, rng).has_value());
-  std::vector<ViewInput> mismatched = {TopDownView({0, 0}, 0.7, 0.0, 10), TopDownView({0, 0}, 0.7, 0.0, 10)};
+  std::vector<ViewInput> mismatched = {TopDownView({0, 0}, 0.7, 0.0, 10),
+                                       TopDownView({0, 0}, 0.7, 0.0, 10)};
   mismatched[1].rgb = cv::Mat(30, 40, CV_8UC3);
   try {
     BuildSample(mismatched, {}, SmallOptions(), rng);
