@@ -172,17 +172,20 @@ class PixelTrees {
 };
 
 // r2p and p2r of one stage: `cloud` is the view-major stage cloud.
-StageFusionIndices StageIndices(const Eigen::Matrix3Xf& cloud, PixelTrees* trees, size_t views, int stride,
+StageFusionIndices StageIndices(const Eigen::Matrix3Xf& cloud,
+                                PixelTrees* trees,
+                                size_t views,
+                                int stride,
                                 int pixels_per_point) {
-  SYMFM6D_CHECK(cloud.cols() % static_cast<Eigen::Index>(views) == 0, "BuildFusionIndices: ", cloud.cols(),
-                " stage points for ", views, " views");
+  SYMFM6D_CHECK(cloud.cols() % static_cast<Eigen::Index>(views) == 0,
+                "BuildFusionIndices: ", cloud.cols(), " stage points for ", views, " views");
   const Eigen::Index per_view = cloud.cols() / static_cast<Eigen::Index>(views);
   const KdTree cloud_tree(cloud);
   StageFusionIndices out;
   for (size_t v = 0; v < views; ++v) {
     const PixelTrees::Entry& pixels = trees->Get(v, stride);
-    out.r2p.push_back(
-        pixels.tree->Knn(cloud.middleCols(static_cast<Eigen::Index>(v) * per_view, per_view), pixels_per_point));
+    out.r2p.push_back(pixels.tree->Knn(
+        cloud.middleCols(static_cast<Eigen::Index>(v) * per_view, per_view), pixels_per_point));
     out.p2r.push_back(cloud_tree.Knn(pixels.pixels, 1));
   }
   return out;
@@ -198,14 +201,14 @@ FusionIndices BuildFusionIndices(const PointPyramid& pyramid,
   SYMFM6D_CHECK(!maps.empty(), "BuildFusionIndices: no XYZ maps");
   for (size_t v = 0; v < maps.size(); ++v) {
     SYMFM6D_CHECK(maps[v].width == maps[0].width && maps[v].height == maps[0].height,
-                  "BuildFusionIndices: view ", v, " is ", maps[v].width, "x", maps[v].height, " but view 0 is ",
-                  maps[0].width, "x", maps[0].height);
+                  "BuildFusionIndices: view ", v, " is ", maps[v].width, "x", maps[v].height,
+                  " but view 0 is ", maps[0].width, "x", maps[0].height);
   }
   PixelTrees trees(maps);
   FusionIndices out;
   for (int i = 0; i < layers; ++i) {
-    out.encoder.push_back(
-        StageIndices(pyramid.Kept(i), &trees, maps.size(), options.encoder_strides[i], options.pixels_per_point));
+    out.encoder.push_back(StageIndices(pyramid.Kept(i), &trees, maps.size(),
+                                       options.encoder_strides[i], options.pixels_per_point));
   }
   for (size_t j = 0; j < options.decoder_strides.size(); ++j) {
     out.decoder.push_back(StageIndices(pyramid.xyz[layers - 1 - j], &trees, maps.size(),

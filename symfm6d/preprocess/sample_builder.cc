@@ -30,13 +30,15 @@ std::optional<Sample> BuildSample(const std::vector<ViewInput>& views,
     SYMFM6D_CHECK(view.rgb.type() == CV_8UC3, what, ": rgb must be CV_8UC3");
     SYMFM6D_CHECK(view.depth.cols == width && view.depth.rows == height && view.rgb.cols == width &&
                       view.rgb.rows == height,
-                  what, ": images are ", view.rgb.cols, "x", view.rgb.rows, " (rgb) and ", view.depth.cols,
-                  "x", view.depth.rows, " (depth), view 0 is ", width, "x", height);
-    SYMFM6D_CHECK(view.object_index.empty() ||
-                      (view.object_index.type() == CV_32SC1 && view.object_index.size() == view.depth.size()),
+                  what, ": images are ", view.rgb.cols, "x", view.rgb.rows, " (rgb) and ",
+                  view.depth.cols, "x", view.depth.rows, " (depth), view 0 is ", width, "x",
+                  height);
+    SYMFM6D_CHECK(view.object_index.empty() || (view.object_index.type() == CV_32SC1 &&
+                                                view.object_index.size() == view.depth.size()),
                   what, ": object_index must be empty or CV_32S of the depth's size");
     SYMFM6D_CHECK(view.camera.width == width && view.camera.height == height, what, ": camera is ",
-                  view.camera.width, "x", view.camera.height, " but the images are ", width, "x", height);
+                  view.camera.width, "x", view.camera.height, " but the images are ", width, "x",
+                  height);
   }
   const int num_views = static_cast<int>(views.size());
   const int n = options.sampling.points_per_view;
@@ -56,7 +58,8 @@ std::optional<Sample> BuildSample(const std::vector<ViewInput>& views,
   for (int v = 0; v < num_views; ++v) {
     const ViewInput& view = views[v];
     core::Timer stage;
-    const cv::Mat depth = options.fill_depth ? FillDepthMultiscale(view.depth, options.fill) : view.depth;
+    const cv::Mat depth =
+        options.fill_depth ? FillDepthMultiscale(view.depth, options.fill) : view.depth;
     SYMFM6D_LOG_DEBUG("BuildSample view {}: fill {:.1f} ms", v, stage.ElapsedMilliseconds());
     // XYZ map in view 0's frame: every pixel is transformed, missing ones (0) become camera v's
     // centre, as the reference.
@@ -64,19 +67,22 @@ std::optional<Sample> BuildSample(const std::vector<ViewInput>& views,
     std::vector<float> xyz = geometry::DepthToXyzMap(depth_view, view.camera);
     const Eigen::Matrix3f R = cam0_from_camv[v].rotation().cast<float>();
     const Eigen::Vector3f t = cam0_from_camv[v].translation().cast<float>();
-    Eigen::Map<Eigen::Matrix3Xf> xyz_points(xyz.data(), 3, static_cast<Eigen::Index>(width) * height);
+    Eigen::Map<Eigen::Matrix3Xf> xyz_points(xyz.data(), 3,
+                                            static_cast<Eigen::Index>(width) * height);
     std::vector<int32_t> valid;
     for (int p = 0; p < width * height; ++p) {
       if (depth_view.data[p] > 1e-6f) valid.push_back(p);
     }
     SYMFM6D_LOG_DEBUG("BuildSample view {}: xyz {:.1f} ms", v, stage.ElapsedMilliseconds());
-    const std::optional<std::vector<int32_t>> chosen = SampleViewPixels(valid, options.sampling, rng);
+    const std::optional<std::vector<int32_t>> chosen =
+        SampleViewPixels(valid, options.sampling, rng);
     if (!chosen.has_value()) return std::nullopt;
     SYMFM6D_LOG_DEBUG("BuildSample view {}: sampled {:.1f} ms", v, stage.ElapsedMilliseconds());
     const cv::Mat depth_mm = depth * 1000.0;
     const cv::Mat normals = ComputeNormals(depth_mm, view.camera, options.normals);
     SYMFM6D_LOG_DEBUG("BuildSample view {}: normals {:.1f} ms", v, stage.ElapsedMilliseconds());
-    const Eigen::Matrix3f normal_rotation = options.rotate_normals ? R : Eigen::Matrix3f::Identity();
+    const Eigen::Matrix3f normal_rotation =
+        options.rotate_normals ? R : Eigen::Matrix3f::Identity();
     for (int i = 0; i < n; ++i) {
       const int32_t p = (*chosen)[i];
       const Eigen::Index col = static_cast<Eigen::Index>(v) * n + i;
@@ -86,8 +92,10 @@ std::optional<Sample> BuildSample(const std::vector<ViewInput>& views,
       sample.points.col(col) = point;
       sample.features.block<3, 1>(0, col) = point;
       sample.features.block<3, 1>(3, col) = Eigen::Vector3f(colour[0], colour[1], colour[2]);
-      sample.features.block<3, 1>(6, col) = normal_rotation * Eigen::Vector3f(nrm[0], nrm[1], nrm[2]);
-      if (!view.object_index.empty()) object_of_point[col] = view.object_index.at<int32_t>(p / width, p % width);
+      sample.features.block<3, 1>(6, col) =
+          normal_rotation * Eigen::Vector3f(nrm[0], nrm[1], nrm[2]);
+      if (!view.object_index.empty())
+        object_of_point[col] = view.object_index.at<int32_t>(p / width, p % width);
     }
     xyz_points = (R * xyz_points).colwise() + t;
     maps[v].width = width;
@@ -106,7 +114,8 @@ std::optional<Sample> BuildSample(const std::vector<ViewInput>& views,
     core::ScopedTimer timer("BuildSample: fusion indices");
     sample.fusion = BuildFusionIndices(sample.pyramid, maps, options.fusion);
   }
-  sample.targets = ComputePointTargets(sample.points, object_of_point, objects, options.num_hypotheses);
+  sample.targets =
+      ComputePointTargets(sample.points, object_of_point, objects, options.num_hypotheses);
   return sample;
 }
 
