@@ -1,0 +1,4 @@
+symfm6d_add_library(symfm6d_engine
+  SOURCES checkpoint.cc lr_schedule.cc
+  DEPS symfm6d_losses nlohmann_json::nlohmann_json
+  TORCH)
