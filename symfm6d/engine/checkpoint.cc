@@ -19,50 +19,50 @@
 namespace symfm6d::engine {
 namespace {
 
-constexpr char kMagic[] = "SYMFM6D-CHECKPOINT-1\n";
+constexpr char kMagic[] = "SYMFM6D-CHECKPOINT-2\n";
+// The trailer: "\n" + 20-digit payload length + " " + 16-hex-digit FNV-1a checksum + "\n".
+constexpr size_t kTrailerSize = 1 + 20 + 1 + 16 + 1;
 
-uint64_t Fnv1a(const std::string& bytes) {
+struct Fnv1a {
   uint64_t h = 0xcbf29ce484222325ull;
-  for (unsigned char c : bytes) h = (h ^ c) * 0x100000001b3ull;
-  return h;
+  void Add(const char* data, size_t size) {
+    for (size_t i = 0; i < size; ++i)
+      h = (h ^ static_cast<unsigned char>(data[i])) * 0x100000001b3ull;
+  }
+};
+
+std::string Trailer(size_t length, uint64_t checksum) {
+  char trailer[kTrailerSize + 1];
+  std::snprintf(trailer, sizeof(trailer), "\n%020zu %016llx\n", length,
+                static_cast<unsigned long long>(checksum));
+  return std::string(trailer, kTrailerSize);
 }
 
-// [magic][16 hex checksum]\n[decimal length]\n[payload]
-std::string Frame(const std::string& payload) {
-  char header[64];
-  std::snprintf(header, sizeof(header), "%016llx\n%zu\n",
-                static_cast<unsigned long long>(Fnv1a(payload)), payload.size());
-  return std::string(kMagic) + header + payload;
-}
-
-// The payload of a framed file, or an error message in *problem.
-bool Unframe(const std::string& bytes, std::string* payload, std::string* problem) {
+// Checks a framed file [magic][payload][trailer]; sets the payload's offset and size.
+bool Verify(const std::string& bytes, size_t* offset, size_t* size, std::string* problem) {
   const size_t magic = std::strlen(kMagic);
   if (bytes.size() < magic || bytes.compare(0, magic, kMagic) != 0) {
     *problem = "not a symfm6d checkpoint (bad header)";
     return false;
   }
-  const size_t checksum_end = bytes.find('\n', magic);
-  const size_t length_end =
-      checksum_end == std::string::npos ? std::string::npos : bytes.find('\n', checksum_end + 1);
-  if (length_end == std::string::npos) {
-    *problem = "truncated header";
+  if (bytes.size() < magic + kTrailerSize) {
+    *problem = "truncated (" + std::to_string(bytes.size()) + " bytes)";
     return false;
   }
-  const uint64_t checksum =
-      std::strtoull(bytes.substr(magic, checksum_end - magic).c_str(), nullptr, 16);
-  const size_t length = std::strtoull(
-      bytes.substr(checksum_end + 1, length_end - checksum_end - 1).c_str(), nullptr, 10);
-  if (bytes.size() - length_end - 1 != length) {
-    *problem = "truncated: " + std::to_string(bytes.size() - length_end - 1) + " of " +
-               std::to_string(length) + " payload bytes";
+  const std::string trailer = bytes.substr(bytes.size() - kTrailerSize);
+  const size_t length = std::strtoull(trailer.substr(1, 20).c_str(), nullptr, 10);
+  if (trailer[0] != '\n' || trailer[21] != ' ' || length != bytes.size() - magic - kTrailerSize) {
+    *problem = "truncated or damaged (no valid trailer)";
     return false;
   }
-  *payload = bytes.substr(length_end + 1);
-  if (Fnv1a(*payload) != checksum) {
+  Fnv1a hash;
+  hash.Add(bytes.data() + magic, length);
+  if (hash.h != std::strtoull(trailer.substr(22, 16).c_str(), nullptr, 16)) {
     *problem = "checksum mismatch (the file is damaged)";
     return false;
   }
+  *offset = magic;
+  *size = length;
   return true;
 }
 
@@ -72,33 +72,57 @@ std::string ReadAll(const std::string& path) {
   return std::string((std::istreambuf_iterator<char>(file)), std::istreambuf_iterator<char>());
 }
 
-void WriteDurably(const std::string& path, const std::string& bytes) {
+// Streams the archive into path.tmp (hashing on the way), fsyncs, renames.
+void WriteDurably(const std::string& path, torch::serialize::OutputArchive& archive) {
   const std::string temporary = path + ".tmp";
   const int fd = ::open(temporary.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
   SYMFM6D_CHECK(fd >= 0, path, ": cannot create ", temporary, " (", std::strerror(errno), ")");
+  bool ok = true;
+  std::string reason;
   size_t written = 0;
-  while (written < bytes.size()) {
-    const ssize_t n = ::write(fd, bytes.data() + written, bytes.size() - written);
-    if (n <= 0) {
-      const std::string reason = std::strerror(errno);
-      ::close(fd);
-      std::remove(temporary.c_str());
-      SYMFM6D_THROW(path, ": writing the checkpoint failed after ", written, " of ", bytes.size(),
-                    " bytes (", reason, "); the previous checkpoint is untouched");
+  auto write_all = [&](const char* data, size_t size) {
+    while (ok && size > 0) {
+      const ssize_t n = ::write(fd, data, size);
+      if (n <= 0) {
+        ok = false;
+        reason = std::strerror(errno);
+        return;
+      }
+      data += n;
+      size -= static_cast<size_t>(n);
+      written += static_cast<size_t>(n);
     }
-    written += static_cast<size_t>(n);
+  };
+  write_all(kMagic, std::strlen(kMagic));
+  Fnv1a hash;
+  size_t payload = 0;
+  try {
+    archive.save_to([&](const void* data, size_t size) {
+      hash.Add(static_cast<const char*>(data), size);
+      payload += size;
+      write_all(static_cast<const char*>(data), size);
+      return ok ? size : 0;
+    });
+  } catch (const std::exception& e) {
+    ok = false;
+    if (reason.empty()) reason = e.what();
   }
-  const bool synced = ::fsync(fd) == 0;
+  const std::string trailer = Trailer(payload, hash.h);
+  write_all(trailer.data(), trailer.size());
+  if (ok && ::fsync(fd) != 0) {
+    ok = false;
+    reason = std::strerror(errno);
+  }
   ::close(fd);
-  if (!synced || !IsValidCheckpoint(temporary)) {
+  if (!ok) {
     std::remove(temporary.c_str());
-    SYMFM6D_THROW(path,
-                  ": the written checkpoint does not verify; the previous checkpoint is untouched");
+    SYMFM6D_THROW(path, ": writing the checkpoint failed after ", written, " bytes (", reason,
+                  "); the previous checkpoint is untouched");
   }
   if (std::rename(temporary.c_str(), path.c_str()) != 0) {
-    const std::string reason = std::strerror(errno);
+    const std::string rename_reason = std::strerror(errno);
     std::remove(temporary.c_str());
-    SYMFM6D_THROW(path, ": cannot rename ", temporary, " (", reason, ")");
+    SYMFM6D_THROW(path, ": cannot rename ", temporary, " (", rename_reason, ")");
   }
 }
 
@@ -148,20 +172,16 @@ void SaveCheckpoint(const std::string& path,
   archive.write("core_rng", state.core_rng);
   archive.write("torch_rng",
                 state.torch_rng.defined() ? state.torch_rng : torch::Tensor(torch::empty({0})));
-  std::string payload;
-  archive.save_to([&payload](const void* data, size_t size) {
-    payload.append(static_cast<const char*>(data), size);
-    return size;
-  });
-  WriteDurably(path, Frame(payload));
+  WriteDurably(path, archive);
 }
 
 bool IsValidCheckpoint(const std::string& path) {
   std::ifstream file(path, std::ios::binary);
   if (!file.good()) return false;
   const std::string bytes((std::istreambuf_iterator<char>(file)), std::istreambuf_iterator<char>());
-  std::string payload, problem;
-  return Unframe(bytes, &payload, &problem);
+  size_t offset = 0, size = 0;
+  std::string problem;
+  return Verify(bytes, &offset, &size, &problem);
 }
 
 void LoadCheckpoint(const std::string& path,
@@ -169,10 +189,12 @@ void LoadCheckpoint(const std::string& path,
                     torch::optim::Optimizer* optimizer,
                     TrainingState* state,
                     const std::string& expected_architecture) {
-  std::string payload, problem;
-  SYMFM6D_CHECK(Unframe(ReadAll(path), &payload, &problem), path, ": ", problem);
+  const std::string bytes = ReadAll(path);
+  size_t offset = 0, size = 0;
+  std::string problem;
+  SYMFM6D_CHECK(Verify(bytes, &offset, &size, &problem), path, ": ", problem);
   torch::serialize::InputArchive archive;
-  archive.load_from(payload.data(), payload.size());
+  archive.load_from(bytes.data() + offset, size);
   c10::IValue value;
   archive.read("architecture", value);
   const std::string architecture = value.toStringRef();
