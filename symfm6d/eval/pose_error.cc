@@ -1,8 +1,7 @@
 #include "symfm6d/eval/pose_error.h"
 
 #include "symfm6d/core/check.h"
-
-#include <nanoflann.hpp>
+#include "symfm6d/geometry/kdtree.h"
 
 #include <algorithm>
 #include <cmath>
@@ -35,25 +34,8 @@ void CheckSymmetries(const std::vector<Rigid3d>& sym_transforms, const char* fun
   }
 }
 
-// nanoflann dataset adaptor over the columns of a 3×N matrix.
-struct PointsAdaptor {
-  const Eigen::Matrix3Xd* points = nullptr;
-
-  size_t kdtree_get_point_count() const { return static_cast<size_t>(points->cols()); }
-  double kdtree_get_pt(size_t index, size_t dim) const {
-    return (*points)(static_cast<Eigen::Index>(dim), static_cast<Eigen::Index>(index));
-  }
-  template <class BoundingBox>
-  bool kdtree_get_bbox(BoundingBox& /*bbox*/) const {
-    return false;  // Let nanoflann compute it.
-  }
-};
-
-using KdTree = nanoflann::KDTreeSingleIndexAdaptor<
-    nanoflann::L2_Simple_Adaptor<double, PointsAdaptor, double, uint32_t>,
-    PointsAdaptor,
-    3,
-    uint32_t>;
+using PointsAdaptor = geometry::PointColumnsAdaptor<double>;
+using KdTree = geometry::KdTree3<double>;
 
 constexpr size_t kLeafMaxSize = 10;
 

@@ -1,11 +1,11 @@
 #include "symfm6d/mesh/symmetry_discovery.h"
 
 #include "symfm6d/core/check.h"
+#include "symfm6d/geometry/kdtree.h"
 #include "symfm6d/geometry/rigid3.h"
 
 #include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
-#include <nanoflann.hpp>
 
 #include <algorithm>
 #include <cmath>
@@ -17,23 +17,8 @@ using Eigen::Matrix3d;
 using Eigen::Vector3d;
 using geometry::Rigid3d;
 
-struct PointsAdaptor {
-  const Eigen::Matrix3Xd* points = nullptr;
-  size_t kdtree_get_point_count() const { return static_cast<size_t>(points->cols()); }
-  double kdtree_get_pt(size_t index, size_t dim) const {
-    return (*points)(static_cast<Eigen::Index>(dim), static_cast<Eigen::Index>(index));
-  }
-  template <class BoundingBox>
-  bool kdtree_get_bbox(BoundingBox& /*bbox*/) const {
-    return false;
-  }
-};
-
-using KdTree = nanoflann::KDTreeSingleIndexAdaptor<
-    nanoflann::L2_Simple_Adaptor<double, PointsAdaptor, double, uint32_t>,
-    PointsAdaptor,
-    3,
-    uint32_t>;
+using PointsAdaptor = geometry::PointColumnsAdaptor<double>;
+using KdTree = geometry::KdTree3<double>;
 
 constexpr int kColourNeighbours = 8;
 constexpr double kColourTolerance = 60;  // BGR L2 distance that counts as a different colour.

@@ -1,8 +1,7 @@
 #include "symfm6d/preprocess/neighbours.h"
 
 #include "symfm6d/core/check.h"
-
-#include <nanoflann.hpp>
+#include "symfm6d/geometry/kdtree.h"
 
 #include <map>
 #include <utility>
@@ -10,22 +9,8 @@
 namespace symfm6d::preprocess {
 namespace {
 
-struct CloudAdaptor {
-  const Eigen::Matrix3Xf* points;
-  size_t kdtree_get_point_count() const { return static_cast<size_t>(points->cols()); }
-  float kdtree_get_pt(size_t i, size_t dim) const {
-    return (*points)(static_cast<Eigen::Index>(dim), static_cast<Eigen::Index>(i));
-  }
-  template <class Box>
-  bool kdtree_get_bbox(Box&) const {
-    return false;
-  }
-};
-
-using Tree = nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<float, CloudAdaptor>,
-                                                 CloudAdaptor,
-                                                 3,
-                                                 uint32_t>;
+using CloudAdaptor = geometry::PointColumnsAdaptor<float>;
+using Tree = geometry::KdTree3<float>;
 
 }  // namespace
 
