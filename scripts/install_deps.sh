@@ -10,6 +10,7 @@ PACKAGES=(
   libyaml-cpp-dev libspdlog-dev libfmt-dev libassimp-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   libgloo-dev libbullet-dev libmatio-dev nlohmann-json3-dev libcli11-dev
+  python3-torch
 )
 
 missing=()

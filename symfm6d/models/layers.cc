@@ -6,6 +6,7 @@
 #include <memory>
 #include <string>
 #include <utility>
+#include <vector>
 
 namespace symfm6d::models {
 namespace {
@@ -102,6 +103,71 @@ void ConvBnActImpl::pretty_print(std::ostream& stream) const {
          << ", activation=" << ActivationName(options.activation()) << ")";
 }
 
+void ConvBnActImpl::FuseBatchNorm() {
+  if (!bn1d_ && !bn2d_) return;
+  if (bn1d_) {
+    conv1d_ = replace_module("conv", models::FoldBatchNorm(*conv1d_, *bn1d_));
+  } else {
+    conv2d_ = replace_module("conv", models::FoldBatchNorm(*conv2d_, *bn2d_));
+  }
+  bn1d_ = nullptr;
+  bn2d_ = nullptr;
+  replace_module(options.norm_name(),
+                 std::make_shared<nn::Module>("symfm6d::models::FoldedBatchNorm"));
+  options.batch_norm(false);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Batch-norm folding
+
+namespace {
+
+template <typename ConvHolder, typename ConvOptions, typename ConvImpl, typename BnImpl>
+ConvHolder FoldBatchNormImpl(const ConvImpl& conv, const BnImpl& bn) {
+  torch::NoGradGuard no_grad;
+  SYMFM6D_CHECK(bn.options.track_running_stats(),
+                "FoldBatchNorm: the batch norm has no running statistics");
+  const int64_t channels = conv.weight.size(0);
+  SYMFM6D_CHECK(bn.running_mean.numel() == channels, "FoldBatchNorm: conv has ", channels,
+                " output channels, batch norm ", bn.running_mean.numel());
+  const auto& c = conv.options;
+  ConvOptions options(c.in_channels(), c.out_channels(), c.kernel_size());
+  options.stride(c.stride())
+      .padding(c.padding())
+      .dilation(c.dilation())
+      .groups(c.groups())
+      .padding_mode(c.padding_mode())
+      .bias(true);
+  ConvHolder folded(options);
+  folded->to(conv.weight.device(), conv.weight.scalar_type());
+  const auto f64 = torch::TensorOptions().dtype(torch::kDouble).device(conv.weight.device());
+  const torch::Tensor gamma =
+      bn.weight.defined() ? bn.weight.to(torch::kDouble) : torch::ones({channels}, f64);
+  const torch::Tensor beta =
+      bn.bias.defined() ? bn.bias.to(torch::kDouble) : torch::zeros({channels}, f64);
+  const torch::Tensor scale =
+      gamma * torch::rsqrt(bn.running_var.to(torch::kDouble) + bn.options.eps());
+  std::vector<int64_t> shape(conv.weight.dim(), 1);
+  shape[0] = channels;
+  folded->weight.copy_(conv.weight.to(torch::kDouble) * scale.view(shape));
+  const torch::Tensor bias =
+      conv.bias.defined() ? conv.bias.to(torch::kDouble) : torch::zeros({channels}, f64);
+  folded->bias.copy_((bias - bn.running_mean.to(torch::kDouble)) * scale + beta);
+  folded->weight.set_requires_grad(conv.weight.requires_grad());
+  folded->bias.set_requires_grad(conv.weight.requires_grad());
+  return folded;
+}
+
+}  // namespace
+
+nn::Conv2d FoldBatchNorm(const nn::Conv2dImpl& conv, const nn::BatchNorm2dImpl& bn) {
+  return FoldBatchNormImpl<nn::Conv2d, nn::Conv2dOptions>(conv, bn);
+}
+
+nn::Conv1d FoldBatchNorm(const nn::Conv1dImpl& conv, const nn::BatchNorm1dImpl& bn) {
+  return FoldBatchNormImpl<nn::Conv1d, nn::Conv1dOptions>(conv, bn);
+}
+
 // ---------------------------------------------------------------------------------------------
 // ResNet
 
@@ -118,10 +184,29 @@ BasicBlockImpl::BasicBlockImpl(int64_t in_planes, int64_t planes, int64_t stride
 }
 
 torch::Tensor BasicBlockImpl::forward(const torch::Tensor& x) {
-  torch::Tensor out = torch::relu(bn1_->forward(conv1_->forward(x)));
-  out = bn2_->forward(conv2_->forward(out));
+  torch::Tensor out = conv1_->forward(x);
+  if (bn1_) out = bn1_->forward(out);
+  out = conv2_->forward(torch::relu(out));
+  if (bn2_) out = bn2_->forward(out);
   out = out + (downsample_ ? downsample_->forward(x) : x);
   return torch::relu(out);
+}
+
+void BasicBlockImpl::FuseBatchNorm() {
+  if (!bn1_) return;
+  conv1_ = replace_module("conv1", FoldBatchNorm(*conv1_, *bn1_));
+  conv2_ = replace_module("conv2", FoldBatchNorm(*conv2_, *bn2_));
+  replace_module("bn1", nn::Identity());
+  replace_module("bn2", nn::Identity());
+  bn1_ = nullptr;
+  bn2_ = nullptr;
+  if (downsample_) {
+    const auto* conv = downsample_->ptr(0)->as<nn::Conv2dImpl>();
+    const auto* bn = downsample_->ptr(1)->as<nn::BatchNorm2dImpl>();
+    SYMFM6D_CHECK(conv != nullptr && bn != nullptr, "BasicBlock: unexpected downsample layout");
+    downsample_ =
+        replace_module("downsample", nn::Sequential(FoldBatchNorm(*conv, *bn), nn::Identity()));
+  }
 }
 
 Chain MakeResNetLayer(int64_t in_planes, int64_t planes, int64_t blocks, int64_t stride) {
@@ -180,6 +265,18 @@ PspUpsampleImpl::PspUpsampleImpl(int64_t in_channels, int64_t out_channels) {
 }
 
 torch::Tensor PspUpsampleImpl::forward(const torch::Tensor& x) { return conv_->forward(x); }
+
+void PspUpsampleImpl::FuseBatchNorm() {
+  const auto* bn = conv_->ptr(2)->as<nn::BatchNorm2dImpl>();
+  if (bn == nullptr) return;
+  const auto* conv = conv_->ptr(1)->as<nn::Conv2dImpl>();
+  SYMFM6D_CHECK(conv != nullptr, "PspUpsample: unexpected layout");
+  conv_ = replace_module(
+      "conv",
+      nn::Sequential(nn::Upsample(std::dynamic_pointer_cast<nn::UpsampleImpl>(conv_->ptr(0))),
+                     FoldBatchNorm(*conv, *bn), nn::Identity(),
+                     nn::PReLU(std::dynamic_pointer_cast<nn::PReLUImpl>(conv_->ptr(3)))));
+}
 
 // ---------------------------------------------------------------------------------------------
 // RandLA-Net

@@ -59,6 +59,10 @@ class ConvBnActImpl : public torch::nn::Module {
   /// dim 1: [B, C_in, N] → [B, C_out, N]; dim 2: [B, C_in, N, K] → [B, C_out, N, K].
   torch::Tensor forward(const torch::Tensor& x);
   void pretty_print(std::ostream& stream) const override;
+  /// Inference only (uses the running statistics): folds the batch norm into the convolution,
+  /// which then has a bias; the `<norm_name>` child becomes an empty module and
+  /// `options.batch_norm()` false. No-op without batch norm.
+  void FuseBatchNorm();
 
   ConvBnActOptions options;
 
@@ -71,6 +75,18 @@ class ConvBnActImpl : public torch::nn::Module {
 TORCH_MODULE(ConvBnAct);
 
 // ---------------------------------------------------------------------------------------------
+// Batch-norm folding (inference)
+
+/// A new convolution (same options, with bias, same device and dtype) computing
+/// bn(conv(x)) with the batch norm's running statistics: W' = W·γ/√(σ²+ε) per output channel,
+/// b' = (b − μ)·γ/√(σ²+ε) + β, computed in float64. Throws if the BN does not track running
+/// statistics or the channel counts differ.
+torch::nn::Conv2d FoldBatchNorm(const torch::nn::Conv2dImpl& conv,
+                                const torch::nn::BatchNorm2dImpl& bn);
+torch::nn::Conv1d FoldBatchNorm(const torch::nn::Conv1dImpl& conv,
+                                const torch::nn::BatchNorm1dImpl& bn);
+
+// ---------------------------------------------------------------------------------------------
 // ResNet
 
 /// torchvision-layout ResNet BasicBlock (`conv1`, `bn1`, `conv2`, `bn2`, optional `downsample`
@@ -80,6 +96,9 @@ class BasicBlockImpl : public torch::nn::Module {
   BasicBlockImpl(int64_t in_planes, int64_t planes, int64_t stride);
   /// [B, in_planes, H, W] → [B, planes, H/stride, W/stride].
   torch::Tensor forward(const torch::Tensor& x);
+  /// Inference only: folds bn1, bn2 and the downsample BN into their convolutions (which get
+  /// biases); the BN children become Identity. Idempotent.
+  void FuseBatchNorm();
 
  private:
   torch::nn::Conv2d conv1_{nullptr}, conv2_{nullptr};
@@ -119,6 +138,8 @@ class PspUpsampleImpl : public torch::nn::Module {
   PspUpsampleImpl(int64_t in_channels, int64_t out_channels);
   /// [B, in, h, w] → [B, out, 2h, 2w].
   torch::Tensor forward(const torch::Tensor& x);
+  /// Inference only: folds `conv.2` (BN) into `conv.1`; `conv.2` becomes Identity. Idempotent.
+  void FuseBatchNorm();
 
  private:
   torch::nn::Sequential conv_{nullptr};

@@ -3,8 +3,14 @@
 #include "symfm6d/core/check.h"
 #include "symfm6d/tensor/tensor.h"
 
+#include <c10/core/CPUAllocator.h>
+
+#include <algorithm>
+#include <cstdlib>
 #include <functional>
+#include <mutex>
 #include <sstream>
+#include <unordered_map>
 #include <unordered_set>
 #include <utility>
 
@@ -110,6 +116,13 @@ ModelInput ModelInput::To(const torch::Device& device) const {
     if (t.defined()) t = t.to(device);
   });
   return out;
+}
+
+std::vector<std::string> ModelInput::Keys() {
+  std::vector<std::string> keys;
+  ModelInput dummy;
+  ForEachInput(dummy, [&](const std::string& key, torch::Tensor&) { keys.push_back(key); });
+  return keys;
 }
 
 ModelInput RandomModelInput(int64_t batch,
@@ -326,7 +339,8 @@ ModelOutput PoseNetImpl::forward(const ModelInput& input) {
   CheckShape(choose, {b, v, 1, n / v}, "choose");
 
   // Stems.
-  torch::Tensor rgb_emb = cnn_pre_->forward(rgb.reshape({b * v, 3, height, width}));
+  torch::Tensor rgb_emb =
+      cnn_pre_->forward(rgb.reshape({b * v, 3, height, width}).contiguous(cnn_memory_format_));
   torch::Tensor p_emb = rndla_pre_->forward(input.cld_rgb_nrm).unsqueeze(3);  // [B, 8, N, 1]
 
   // Encoder with fusion. Both directions read the other stream's pre-fusion features.
@@ -388,6 +402,193 @@ void PoseNetImpl::pretty_print(std::ostream& stream) const {
          << ", resnet_depth=" << options_.resnet_depth()
          << ", multi_view=" << (options_.multi_view() ? "true" : "false") << ")";
 }
+
+void PoseNetImpl::FuseBatchNorm() {
+  SYMFM6D_CHECK(!is_training(), "FuseBatchNorm needs eval mode (call eval() first): folding uses ",
+                "the running statistics");
+  torch::NoGradGuard no_grad;
+  if (const auto* bn = cnn_pre_->ptr(1)->as<nn::BatchNorm2dImpl>()) {
+    const auto* conv = cnn_pre_->ptr(0)->as<nn::Conv2dImpl>();
+    SYMFM6D_CHECK(conv != nullptr, "FuseBatchNorm: unexpected cnn_pre_stages layout");
+    cnn_pre_ = replace_module(
+        "cnn_pre_stages",
+        nn::Sequential(
+            FoldBatchNorm(*conv, *bn), nn::Identity(),
+            nn::ReLU(std::dynamic_pointer_cast<nn::ReLUImpl>(cnn_pre_->ptr(2))),
+            nn::MaxPool2d(std::dynamic_pointer_cast<nn::MaxPool2dImpl>(cnn_pre_->ptr(3)))));
+  }
+  for (const auto& module : modules(/*include_self=*/false)) {
+    if (auto* block = module->as<BasicBlockImpl>()) block->FuseBatchNorm();
+    if (auto* up = module->as<PspUpsampleImpl>()) up->FuseBatchNorm();
+    if (auto* conv = module->as<ConvBnActImpl>()) conv->FuseBatchNorm();
+  }
+  for (const auto& item : named_modules("", /*include_self=*/false)) {
+    SYMFM6D_CHECK(item.value()->as<nn::BatchNorm1dImpl>() == nullptr &&
+                      item.value()->as<nn::BatchNorm2dImpl>() == nullptr,
+                  "FuseBatchNorm: batch norm '", item.key(), "' was not folded");
+  }
+  // New convolutions are contiguous: re-apply the memory format.
+  set_cnn_memory_format(cnn_memory_format_);
+}
+
+void PoseNetImpl::set_cnn_memory_format(torch::MemoryFormat format) {
+  SYMFM6D_CHECK(
+      format == torch::MemoryFormat::Contiguous || format == torch::MemoryFormat::ChannelsLast,
+      "set_cnn_memory_format: only Contiguous and ChannelsLast are supported");
+  cnn_memory_format_ = format;
+  torch::NoGradGuard no_grad;
+  std::vector<std::shared_ptr<nn::Module>> roots = {cnn_pre_.ptr()};
+  for (const auto& m : cnn_ds_) roots.push_back(m.ptr());
+  for (const auto& m : cnn_up_) roots.push_back(m.ptr());
+  for (const auto& m : ds_p2r_fuse_) roots.push_back(m.ptr());
+  for (const auto& m : up_p2r_fuse_) roots.push_back(m.ptr());
+  for (const auto& root : roots) {
+    for (const auto& module : root->modules()) {
+      if (auto* conv = module->as<nn::Conv2dImpl>()) {
+        conv->weight.set_data(conv->weight.contiguous(format));
+      }
+    }
+  }
+}
+
+PoseNet FoldedForInference(const PoseNet& net, const InferenceOptions& options) {
+  PoseNet folded(net->options());
+  {
+    torch::NoGradGuard no_grad;
+    const auto source_params = net->named_parameters();
+    const auto source_buffers = net->named_buffers();
+    const torch::Device device = source_params.is_empty() ? torch::Device(torch::kCPU)
+                                                          : source_params.begin()->value().device();
+    folded->to(device);
+    for (auto& item : folded->named_parameters()) {
+      item.value().copy_(source_params[item.key()]);
+    }
+    for (auto& item : folded->named_buffers()) {
+      item.value().copy_(source_buffers[item.key()]);
+    }
+  }
+  folded->eval();
+  folded->set_cnn_memory_format(options.cnn_memory_format());
+  if (options.fold_batch_norm()) folded->FuseBatchNorm();
+  return folded;
+}
+
+// ---------------------------------------------------------------------------------------------
+// CPU buffer cache
+
+namespace {
+
+class CachingCpuAllocator final : public c10::Allocator {
+ public:
+  static constexpr size_t kMinBytes = size_t{1} << 20;
+  static constexpr size_t kAlignment = 64;
+
+  /// Never destroyed: tensors may outlive static destruction order.
+  static CachingCpuAllocator& Get() {
+    static auto* allocator = new CachingCpuAllocator();
+    return *allocator;
+  }
+
+  // The context is the data pointer itself (LibTorch's raw_allocate requires it); the block
+  // size is looked up on release.
+  c10::DataPtr allocate(size_t n) const override {
+    const bool cacheable = n >= kMinBytes;
+    const size_t size = cacheable ? RoundUp(n) : std::max<size_t>(n, 1);
+    void* data = nullptr;
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      if (cacheable && enabled_) {
+        auto& list = free_[size];
+        if (!list.empty()) {
+          data = list.back();
+          list.pop_back();
+          cached_bytes_ -= size;
+          ++hits_;
+        } else {
+          ++misses_;
+        }
+      }
+    }
+    if (data == nullptr) {
+      data = std::aligned_alloc(kAlignment, (size + kAlignment - 1) / kAlignment * kAlignment);
+      SYMFM6D_CHECK(data != nullptr, "CPU buffer cache: out of memory allocating ", n, " bytes");
+    }
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      live_[data] = cacheable ? size : 0;
+    }
+    return {data, data, &Release, c10::Device(c10::kCPU)};
+  }
+
+  c10::DeleterFnPtr raw_deleter() const override { return &Release; }
+
+  void SetEnabled(bool enabled, size_t max_cached_bytes) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    enabled_ = enabled;
+    max_cached_bytes_ = max_cached_bytes;
+  }
+
+  void Trim() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    for (auto& [size, list] : free_) {
+      for (void* p : list) std::free(p);
+      list.clear();
+    }
+    cached_bytes_ = 0;
+  }
+
+  CpuBufferCacheStats Stats() const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return {hits_, misses_, cached_bytes_};
+  }
+
+ private:
+  /// Eight size classes per power of two.
+  static size_t RoundUp(size_t n) {
+    size_t power = 1;
+    while (power < n) power <<= 1;
+    const size_t step = std::max<size_t>(power / 8, 4096);
+    return (n + step - 1) / step * step;
+  }
+
+  static void Release(void* data) { Get().Park(data); }
+
+  void Park(void* data) {
+    if (data == nullptr) return;
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      const auto it = live_.find(data);
+      const size_t size = it != live_.end() ? it->second : 0;
+      if (it != live_.end()) live_.erase(it);
+      if (size > 0 && enabled_ && cached_bytes_ + size <= max_cached_bytes_) {
+        free_[size].push_back(data);
+        cached_bytes_ += size;
+        return;
+      }
+    }
+    std::free(data);
+  }
+
+  mutable std::mutex mutex_;
+  mutable std::unordered_map<size_t, std::vector<void*>> free_;
+  mutable std::unordered_map<void*, size_t> live_;  ///< Cache size class, 0: not cacheable.
+  mutable size_t cached_bytes_ = 0;
+  mutable int64_t hits_ = 0, misses_ = 0;
+  bool enabled_ = false;
+  size_t max_cached_bytes_ = 0;
+};
+
+}  // namespace
+
+void SetCpuBufferCache(bool enabled, size_t max_cached_bytes) {
+  static std::once_flag installed;
+  std::call_once(installed, [] { c10::SetCPUAllocator(&CachingCpuAllocator::Get(), 1); });
+  CachingCpuAllocator::Get().SetEnabled(enabled, max_cached_bytes);
+}
+
+void TrimCpuBufferCache() { CachingCpuAllocator::Get().Trim(); }
+
+CpuBufferCacheStats GetCpuBufferCacheStats() { return CachingCpuAllocator::Get().Stats(); }
 
 int64_t CountUniqueParameters(const torch::nn::Module& module) {
   std::unordered_set<const void*> seen;

@@ -62,6 +62,9 @@ struct ModelInput {
   c10::Dict<std::string, torch::Tensor> ToDict() const;
   /// A copy with every tensor moved to `device`.
   ModelInput To(const torch::Device& device) const;
+  /// The reference key names in `ToDict` order (rgb, cld_rgb_nrm, cld_xyz0, …, choose): the
+  /// order of the flat tensor list that an exported TorchScript forward takes.
+  static std::vector<std::string> Keys();
 };
 
 /// Network outputs (reference names in brackets).
@@ -94,8 +97,20 @@ class PoseNetImpl : public torch::nn::Module {
 
   const ModelOptions& options() const { return options_; }
 
+  /// Inference only (eval mode; throws in training mode): folds every batch norm into the
+  /// convolution before it, using the running statistics. Folded convolutions get a bias, the
+  /// BN modules become Identity (or empty wrappers), so the state dict no longer matches the
+  /// reference's. Idempotent.
+  void FuseBatchNorm();
+  /// Memory format of the image stream: the input images and every 4-D conv weight of the CNN
+  /// encoder/decoder and of the point→pixel fusion are converted (in place, same parameter
+  /// objects). torch::MemoryFormat::Contiguous (default) or ChannelsLast.
+  void set_cnn_memory_format(torch::MemoryFormat format);
+  torch::MemoryFormat cnn_memory_format() const { return cnn_memory_format_; }
+
  private:
   ModelOptions options_;
+  torch::MemoryFormat cnn_memory_format_ = torch::MemoryFormat::Contiguous;
   torch::nn::Sequential cnn_pre_{nullptr};
   ConvBnAct rndla_pre_{nullptr};
   std::vector<Chain> cnn_ds_, cnn_up_;
@@ -106,6 +121,40 @@ class PoseNetImpl : public torch::nn::Module {
   torch::nn::Sequential seg_head_{nullptr}, ctr_head_{nullptr}, kp_head_{nullptr};
 };
 TORCH_MODULE(PoseNet);
+
+/// Options of `FoldedForInference`.
+struct InferenceOptions {
+  /// Fold batch norm into the convolutions.
+  TORCH_ARG(bool, fold_batch_norm) = true;
+  /// Image-stream memory format (see PoseNetImpl::set_cnn_memory_format).
+  TORCH_ARG(torch::MemoryFormat, cnn_memory_format) = torch::MemoryFormat::Contiguous;
+};
+
+/// A new model for inference: same options, a copy of `net`'s parameters and buffers (same
+/// device), eval mode, batch norm folded and the image stream in the requested memory format.
+/// Outputs equal `net` in eval mode within float rounding (tested: 1e-4 relative to max|ref|).
+/// `net` is not changed.
+PoseNet FoldedForInference(const PoseNet& net, const InferenceOptions& options = {});
+
+/// A process-wide CPU buffer cache for repeated inference. Without it every large temporary of a
+/// forward pass is a fresh mmap (glibc) whose pages fault in on first touch; with it, freed
+/// buffers of ≥ 1 MiB are kept in size classes (≤ 12.5 % rounding) and handed out again, so a
+/// second forward pass of the same sizes touches no new pages. Installed as LibTorch's CPU
+/// allocator on the first call (tensors allocated before keep their own deleter). Disabling
+/// stops new allocations from using the cache but keeps what is parked (TrimCpuBufferCache
+/// frees it). At most `max_cached_bytes` are parked; more is freed.
+void SetCpuBufferCache(bool enabled, size_t max_cached_bytes = size_t{8} << 30);
+
+/// Frees every parked buffer of the CPU buffer cache.
+void TrimCpuBufferCache();
+
+/// Counters of the CPU buffer cache.
+struct CpuBufferCacheStats {
+  int64_t hits = 0;         ///< Allocations served from the cache.
+  int64_t misses = 0;       ///< Cacheable allocations that needed fresh memory.
+  size_t cached_bytes = 0;  ///< Bytes parked now.
+};
+CpuBufferCacheStats GetCpuBufferCacheStats();
 
 /// Throws symfm6d::core::Error naming the first invalid option.
 void ValidateModelOptions(const ModelOptions& options);

@@ -258,4 +258,64 @@ LoadStateDictReport LoadStateDict(torch::nn::Module& module,
   return report;
 }
 
+// ---------------------------------------------------------------------------------------------
+// Torchvision ImageNet ResNet weights
+
+namespace {
+
+constexpr std::pair<const char*, const char*> kTorchvisionPrefixes[] = {
+    {"conv1.", "cnn_pre_stages.0."},   {"bn1.", "cnn_pre_stages.1."},
+    {"layer1.", "cnn_ds_stages.0."},   {"layer2.", "cnn_ds_stages.1."},
+    {"layer3.", "cnn_ds_stages.2.0."}, {"layer4.", "cnn_ds_stages.2.1."},
+};
+
+}  // namespace
+
+c10::Dict<std::string, torch::Tensor> TorchvisionResNetToCnnStream(
+    const c10::Dict<std::string, torch::Tensor>& torchvision) {
+  c10::Dict<std::string, torch::Tensor> out;
+  for (const auto& entry : torchvision) {
+    const std::string& name = entry.key();
+    if (StartsWith(name, "fc.")) continue;
+    bool mapped = false;
+    for (const auto& [from, to] : kTorchvisionPrefixes) {
+      if (StartsWith(name, from)) {
+        out.insert(to + name.substr(std::string(from).size()), entry.value());
+        mapped = true;
+        break;
+      }
+    }
+    SYMFM6D_CHECK(mapped, "not a torchvision ResNet entry: '", name,
+                  "' (expected conv1.*, bn1.*, layer1-4.*, fc.*)");
+  }
+  return out;
+}
+
+LoadStateDictReport LoadTorchvisionResNet(
+    torch::nn::Module& module, const c10::Dict<std::string, torch::Tensor>& torchvision) {
+  LoadStateDictReport report = LoadStateDict(module, TorchvisionResNetToCnnStream(torchvision),
+                                             LoadStateDictOptions().strict(false));
+  std::vector<std::string> missing;
+  for (const auto& name : report.missing) {
+    // The ResNet part of the CNN stream: the stem and cnn_ds_stages 0, 1 and 2 (layer1-4).
+    if (StartsWith(name, "cnn_pre_stages.") || StartsWith(name, "cnn_ds_stages.0.") ||
+        StartsWith(name, "cnn_ds_stages.1.") || StartsWith(name, "cnn_ds_stages.2.")) {
+      missing.push_back(name);
+    }
+  }
+  if (!missing.empty()) {
+    std::ostringstream msg;
+    msg << "torchvision ResNet weights do not cover the CNN stream (wrong depth?); missing ("
+        << missing.size() << "):";
+    for (const auto& n : missing) msg << "\n    " << n;
+    SYMFM6D_THROW(msg.str());
+  }
+  report.missing.clear();
+  return report;
+}
+
+LoadStateDictReport LoadTorchvisionResNet(torch::nn::Module& module, const std::string& path) {
+  return LoadTorchvisionResNet(module, ReadStateDict(path));
+}
+
 }  // namespace symfm6d::models

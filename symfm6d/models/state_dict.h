@@ -92,4 +92,26 @@ LoadStateDictReport LoadStateDict(torch::nn::Module& module,
                                   const c10::Dict<std::string, torch::Tensor>& state,
                                   const LoadStateDictOptions& options = LoadStateDictOptions());
 
+// ---------------------------------------------------------------------------------------------
+// Torchvision ImageNet ResNet weights
+
+/// Renames a torchvision ResNet-18/34 state dict to the CNN stream's names (the reference's
+/// mapping): conv1 → cnn_pre_stages.0, bn1 → cnn_pre_stages.1, layer1 → cnn_ds_stages.0,
+/// layer2 → cnn_ds_stages.1, layer3 → cnn_ds_stages.2.0, layer4 → cnn_ds_stages.2.1; the
+/// classifier fc.* is dropped. Any other name throws naming it.
+c10::Dict<std::string, torch::Tensor> TorchvisionResNetToCnnStream(
+    const c10::Dict<std::string, torch::Tensor>& torchvision);
+
+/// Loads torchvision ImageNet weights (e.g. resnet34-333f7ec4.pth) into the CNN stream of
+/// `module` (a PoseNet): every ResNet parameter and running statistic must be present with the
+/// right shape (a ResNet-18 file for a ResNet-34 model throws listing the missing blocks);
+/// everything else is left alone. The file must be in torch.save's zip format and hold a plain
+/// dict; torchvision's download is an old-format OrderedDict, so convert it once with
+///   python3 -c "import torch; torch.save(dict(torch.load('resnet34-333f7ec4.pth')), 'r34.pt')"
+LoadStateDictReport LoadTorchvisionResNet(torch::nn::Module& module, const std::string& path);
+
+/// The same from a dict already read.
+LoadStateDictReport LoadTorchvisionResNet(torch::nn::Module& module,
+                                          const c10::Dict<std::string, torch::Tensor>& torchvision);
+
 }  // namespace symfm6d::models

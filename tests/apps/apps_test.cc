@@ -88,9 +88,9 @@ TEST(Apps, CudaWithoutGpuIsAClearError) {
 
 TEST(Bench, PrintsTableAndWritesJson) {
   const fs::path json = FreshDir("symfm6d_bench") / "bench.json";
-  const RunResult run =
-      RunApp("symfm6d_bench",
-             "--runs 2 --warmup 0 --points 500 --exact-points 100 --json " + json.string());
+  const RunResult run = RunApp(
+      "symfm6d_bench",
+      "--runs 2 --warmup 0 --points 500 --exact-points 100 --skip-paper --json " + json.string());
   ASSERT_EQ(run.exit_code, 0) << run.output;
   EXPECT_NE(run.output.find("| pose stage per object, 500 points"), std::string::npos)
       << run.output;
