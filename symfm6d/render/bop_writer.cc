@@ -1,0 +1,226 @@
+#include "symfm6d/render/bop_writer.h"
+
+#include "symfm6d/core/check.h"
+#include "symfm6d/io/bop.h"
+#include "symfm6d/mesh/keypoints.h"
+#include "symfm6d/mesh/mesh_io.h"
+
+#include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include <cmath>
+#include <filesystem>
+#include <map>
+
+namespace symfm6d::render {
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+json RowMajor(const Eigen::Matrix3d& m) {
+  json out = json::array();
+  for (int r = 0; r < 3; ++r) {
+    for (int c = 0; c < 3; ++c) out.push_back(m(r, c));
+  }
+  return out;
+}
+
+json Millimetres(const Eigen::Vector3d& t) {
+  return json::array({t.x() * 1000.0, t.y() * 1000.0, t.z() * 1000.0});
+}
+
+json Box(const Eigen::Vector4i& box) { return json::array({box[0], box[1], box[2], box[3]}); }
+
+// `compression` −1: OpenCV's default (speed-tuned) encoder. `bilevel`: a 0/255 mask written as a
+// 1-bit greyscale PNG.
+void WritePng(const std::string& path,
+              const cv::Mat& image,
+              int compression,
+              bool bilevel = false) {
+  std::vector<int> params;
+  if (compression >= 0) params = {cv::IMWRITE_PNG_COMPRESSION, compression};
+  if (bilevel) params.insert(params.end(), {cv::IMWRITE_PNG_BILEVEL, 1});
+  bool ok = false;
+  try {
+    ok = cv::imwrite(path, image, params);
+  } catch (const cv::Exception& e) {
+    SYMFM6D_THROW("cannot write image '", path, "': ", e.what());
+  }
+  SYMFM6D_CHECK(ok, "cannot write image '", path, "'");
+}
+
+}  // namespace
+
+void BopWriteOptions::Check() const {
+  SYMFM6D_CHECK(depth_scale > 0 && std::isfinite(depth_scale), "depth_scale must be positive, got ",
+                depth_scale);
+  SYMFM6D_CHECK(png_compression >= -1 && png_compression <= 9,
+                "png_compression must be in [-1, 9], got ", png_compression);
+}
+
+std::string BopSceneDir(const std::string& dataset_dir, const std::string& split, int scene_id) {
+  return (fs::path(dataset_dir) / split / io::BopId(scene_id)).string();
+}
+
+bool BopSceneExists(const std::string& dataset_dir, const std::string& split, int scene_id) {
+  std::error_code error;
+  return fs::is_directory(BopSceneDir(dataset_dir, split, scene_id), error);
+}
+
+int RemoveStaleSceneTemporaries(const std::string& dataset_dir, const std::string& split) {
+  const fs::path split_dir = fs::path(dataset_dir) / split;
+  std::error_code error;
+  if (!fs::is_directory(split_dir, error)) return 0;
+  int removed = 0;
+  for (const fs::directory_entry& entry : fs::directory_iterator(split_dir)) {
+    const std::string name = entry.path().filename().string();
+    if (entry.is_directory() && name.size() > 5 && name[0] == '.' &&
+        name.compare(name.size() - 4, 4, ".tmp") == 0) {
+      fs::remove_all(entry.path());
+      ++removed;
+    }
+  }
+  return removed;
+}
+
+void WriteBopModels(const std::string& dataset_dir, const std::vector<CatalogueObject>& catalogue) {
+  const fs::path models = fs::path(dataset_dir) / "models";
+  fs::create_directories(models);
+  std::map<int, geometry::BopModelInfo> infos;
+  for (const CatalogueObject& object : catalogue) {
+    SYMFM6D_CHECK(infos.count(object.obj_id) == 0, "WriteBopModels: obj_id ", object.obj_id,
+                  " appears twice in the catalogue");
+    mesh::WriteBopPly(object.mesh,
+                      (models / ("obj_" + io::BopId(object.obj_id) + ".ply")).string());
+    infos[object.obj_id] = mesh::ComputeBopModelInfo(object.mesh, object.symmetry);
+  }
+  mesh::WriteBopModelsInfo((models / "models_info.json").string(), infos);
+}
+
+void WriteBopCameraJson(const std::string& dataset_dir,
+                        const geometry::PinholeCamera& camera,
+                        double depth_scale) {
+  const json out = {{"fx", camera.fx},           {"fy", camera.fy},       {"cx", camera.cx},
+                    {"cy", camera.cy},           {"width", camera.width}, {"height", camera.height},
+                    {"depth_scale", depth_scale}};
+  mesh::WriteFileAtomic((fs::path(dataset_dir) / "camera.json").string(), out.dump(2) + "\n");
+}
+
+std::string BopSceneCameraJson(const SyntheticScene& scene, double depth_scale, bool true_poses) {
+  json out = json::object();
+  for (size_t im = 0; im < scene.views.size(); ++im) {
+    const SceneView& view = scene.views[im];
+    const geometry::Rigid3d& pose =
+        true_poses ? view.cam_from_world : view.annotated_cam_from_world;
+    out[std::to_string(im)] = {{"cam_K", RowMajor(view.camera.K())},
+                               {"depth_scale", depth_scale},
+                               {"cam_R_w2c", RowMajor(pose.rotation())},
+                               {"cam_t_w2c", Millimetres(pose.translation())}};
+  }
+  return out.dump(2) + "\n";
+}
+
+std::string BopSceneGtJson(const SyntheticScene& scene) {
+  json out = json::object();
+  for (size_t im = 0; im < scene.views.size(); ++im) {
+    json list = json::array();
+    for (const ObjectView& object : scene.views[im].objects) {
+      list.push_back({{"obj_id", object.obj_id},
+                      {"cam_R_m2c", RowMajor(object.cam_from_obj.rotation())},
+                      {"cam_t_m2c", Millimetres(object.cam_from_obj.translation())}});
+    }
+    out[std::to_string(im)] = list;
+  }
+  return out.dump(2) + "\n";
+}
+
+std::string BopSceneGtInfoJson(const SyntheticScene& scene) {
+  json out = json::object();
+  for (size_t im = 0; im < scene.views.size(); ++im) {
+    json list = json::array();
+    for (const ObjectView& object : scene.views[im].objects) {
+      const io::BopGtInfo& info = object.info;
+      list.push_back({{"bbox_obj", Box(info.bbox_obj)},
+                      {"bbox_visib", Box(info.bbox_visib)},
+                      {"px_count_all", info.px_count_all},
+                      {"px_count_valid", info.px_count_valid},
+                      {"px_count_visib", info.px_count_visib},
+                      {"visib_fract", info.visib_fract}});
+    }
+    out[std::to_string(im)] = list;
+  }
+  return out.dump(2) + "\n";
+}
+
+cv::Mat DepthToBopUint16(const cv::Mat& depth_m, double depth_scale) {
+  SYMFM6D_CHECK(depth_m.type() == CV_32FC1, "DepthToBopUint16: depth must be CV_32FC1");
+  SYMFM6D_CHECK(depth_scale > 0, "DepthToBopUint16: depth_scale must be positive");
+  cv::Mat out(depth_m.size(), CV_16UC1);
+  const double units_per_m = 1000.0 / depth_scale;
+  for (int y = 0; y < depth_m.rows; ++y) {
+    const float* in = depth_m.ptr<float>(y);
+    uint16_t* row = out.ptr<uint16_t>(y);
+    for (int x = 0; x < depth_m.cols; ++x) {
+      const double units = std::round(in[x] * units_per_m);
+      row[x] = units > 0 && units <= 65535 ? static_cast<uint16_t>(units) : 0;
+    }
+  }
+  return out;
+}
+
+void WriteBopScene(const std::string& dataset_dir,
+                   const std::string& split,
+                   int scene_id,
+                   const SyntheticScene& scene,
+                   const BopWriteOptions& options) {
+  options.Check();
+  SYMFM6D_CHECK(scene_id >= 0, "WriteBopScene: negative scene id ", scene_id);
+  const fs::path final_dir = BopSceneDir(dataset_dir, split, scene_id);
+  std::error_code error;
+  SYMFM6D_CHECK(!fs::exists(final_dir, error), "BOP scene folder '", final_dir.string(),
+                "' already exists");
+  const fs::path temp_dir = fs::path(dataset_dir) / split / ("." + io::BopId(scene_id) + ".tmp");
+  fs::remove_all(temp_dir, error);
+  for (const char* sub : {"rgb", "depth", "mask", "mask_visib"}) {
+    fs::create_directories(temp_dir / sub, error);
+    SYMFM6D_CHECK(!error, "cannot create folder '", (temp_dir / sub).string(),
+                  "': ", error.message());
+  }
+  const int compression = options.png_compression;
+  cv::Mat bgr;
+  for (size_t im = 0; im < scene.views.size(); ++im) {
+    const SceneView& view = scene.views[im];
+    const std::string name = io::BopId(static_cast<int>(im));
+    cv::cvtColor(view.rgb, bgr, cv::COLOR_RGB2BGR);
+    WritePng((temp_dir / "rgb" / (name + ".png")).string(), bgr, compression);
+    WritePng((temp_dir / "depth" / (name + ".png")).string(),
+             DepthToBopUint16(view.depth, options.depth_scale), compression);
+    for (size_t gt = 0; gt < view.objects.size(); ++gt) {
+      const std::string mask_name = name + "_" + io::BopId(static_cast<int>(gt)) + ".png";
+      WritePng((temp_dir / "mask" / mask_name).string(), view.objects[gt].mask, compression,
+               options.bilevel_masks);
+      WritePng((temp_dir / "mask_visib" / mask_name).string(), view.objects[gt].mask_visib,
+               compression, options.bilevel_masks);
+    }
+  }
+  mesh::WriteFileAtomic((temp_dir / "scene_camera.json").string(),
+                        BopSceneCameraJson(scene, options.depth_scale, false));
+  bool poses_differ = false;
+  for (const SceneView& view : scene.views) {
+    poses_differ = poses_differ ||
+                   view.cam_from_world.ToMatrix4() != view.annotated_cam_from_world.ToMatrix4();
+  }
+  if (poses_differ) {
+    mesh::WriteFileAtomic((temp_dir / "scene_camera_true.json").string(),
+                          BopSceneCameraJson(scene, options.depth_scale, true));
+  }
+  mesh::WriteFileAtomic((temp_dir / "scene_gt.json").string(), BopSceneGtJson(scene));
+  mesh::WriteFileAtomic((temp_dir / "scene_gt_info.json").string(), BopSceneGtInfoJson(scene));
+  fs::rename(temp_dir, final_dir, error);
+  SYMFM6D_CHECK(!error, "cannot rename '", temp_dir.string(), "' to '", final_dir.string(),
+                "': ", error.message());
+}
+
+}  // namespace symfm6d::render

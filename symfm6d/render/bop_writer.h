@@ -1,0 +1,75 @@
+// Writing synthetic scenes in the BOP format (formats_metrics.md §1), readable by io::BopDataset:
+//
+//   DATASET/camera.json                          fx fy cx cy width height depth_scale
+//   DATASET/models/obj_{id:06d}.ply (+ .png)     millimetres, normals, texture_u/v
+//   DATASET/models/models_info.json              diameter, bbox, symmetries (mm)
+//   DATASET/{split}/{scene:06d}/
+//       scene_camera.json    cam_K, depth_scale, cam_R_w2c, cam_t_w2c (mm): the annotated poses
+//       scene_camera_true.json   (WiggleCam only) the same with the true poses
+//       scene_gt.json        obj_id, cam_R_m2c, cam_t_m2c (mm), one entry per placed object
+//       scene_gt_info.json   bbox_obj, bbox_visib, px_count_all/valid/visib, visib_fract
+//       rgb/{im:06d}.png  depth/{im:06d}.png (uint16, value · depth_scale = mm; 0 = none or
+//       beyond 65535 units)  mask/ and mask_visib/{im:06d}_{gt:06d}.png (8-bit 0/255, or 1-bit
+//       with BopWriteOptions::bilevel_masks)
+//
+// A scene is first written to DATASET/{split}/.{scene:06d}.tmp and renamed when complete, so a
+// scene folder that exists is complete; a re-run skips it and removes stale temporaries.
+#pragma once
+
+#include "symfm6d/render/generator.h"
+#include "symfm6d/render/scene.h"
+
+#include <string>
+#include <vector>
+
+namespace symfm6d::render {
+
+struct BopWriteOptions {
+  double depth_scale = 0.1;  ///< Millimetres per depth unit (YCB-V BOP: 0.1 mm).
+  /// zlib level 0..9 for every PNG, or −1: OpenCV's speed-tuned encoder (SUB filter, zlib level
+  /// 1, RLE strategy), about 2× faster than level 1 with adaptive filters for ~8 % larger files.
+  int png_compression = -1;
+  /// Masks as 1-bit greyscale PNGs (OpenCV and io::ReadMaskPng read them as 0/255; PIL/imageio
+  /// give booleans or 0/1, so test `> 0`): about 2× faster to encode than the 8-bit 0/255 PNGs
+  /// BOP's own files have (the default).
+  bool bilevel_masks = false;
+  void Check() const;
+};
+
+/// DATASET/{split}/{scene:06d}.
+std::string BopSceneDir(const std::string& dataset_dir, const std::string& split, int scene_id);
+
+/// True when the scene folder exists (complete by construction).
+bool BopSceneExists(const std::string& dataset_dir, const std::string& split, int scene_id);
+
+/// Removes DATASET/{split}/.*.tmp folders left by an interrupted run; returns how many.
+int RemoveStaleSceneTemporaries(const std::string& dataset_dir, const std::string& split);
+
+/// Writes DATASET/models/ (every catalogue object, atomically per file) and models_info.json.
+void WriteBopModels(const std::string& dataset_dir, const std::vector<CatalogueObject>& catalogue);
+
+/// Writes DATASET/camera.json for `camera`.
+void WriteBopCameraJson(const std::string& dataset_dir,
+                        const geometry::PinholeCamera& camera,
+                        double depth_scale);
+
+/// scene_camera.json text for the views (annotated poses, or the true ones when `true_poses`).
+std::string BopSceneCameraJson(const SyntheticScene& scene, double depth_scale, bool true_poses);
+/// scene_gt.json text.
+std::string BopSceneGtJson(const SyntheticScene& scene);
+/// scene_gt_info.json text.
+std::string BopSceneGtInfoJson(const SyntheticScene& scene);
+
+/// Writes one scene (temporary folder, then rename). Throws core::Error naming the path on any
+/// failure, and when the scene folder already exists.
+void WriteBopScene(const std::string& dataset_dir,
+                   const std::string& split,
+                   int scene_id,
+                   const SyntheticScene& scene,
+                   const BopWriteOptions& options = {});
+
+/// Depth (CV_32FC1 metres) as BOP uint16 units: round(z · 1000 / depth_scale); 0 stays 0 and
+/// values beyond 65535 become 0 (unmeasurable).
+cv::Mat DepthToBopUint16(const cv::Mat& depth_m, double depth_scale);
+
+}  // namespace symfm6d::render

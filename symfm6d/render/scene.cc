@@ -1,0 +1,253 @@
+#include "symfm6d/render/scene.h"
+
+#include "symfm6d/core/check.h"
+#include "symfm6d/core/logging.h"
+#include "symfm6d/core/random.h"
+
+#include <Eigen/Geometry>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <numeric>
+#include <random>
+
+namespace symfm6d::render {
+
+std::vector<RestPose> ComputeRestPoses(const mesh::Mesh& mesh) {
+  SYMFM6D_CHECK(mesh.num_vertices() > 0, "ComputeRestPoses: empty mesh");
+  // Downward directions in the object frame; −z first (upright).
+  const Eigen::Vector3d downs[6] = {-Eigen::Vector3d::UnitZ(), Eigen::Vector3d::UnitZ(),
+                                    -Eigen::Vector3d::UnitX(), Eigen::Vector3d::UnitX(),
+                                    -Eigen::Vector3d::UnitY(), Eigen::Vector3d::UnitY()};
+  std::vector<RestPose> poses;
+  for (const Eigen::Vector3d& down : downs) {
+    RestPose pose;
+    if (down.isApprox(Eigen::Vector3d::UnitZ())) {
+      pose.rotation = Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitX()).toRotationMatrix();
+    } else {
+      pose.rotation =
+          Eigen::Quaterniond::FromTwoVectors(down, -Eigen::Vector3d::UnitZ()).toRotationMatrix();
+    }
+    const Eigen::Matrix3Xd rotated = pose.rotation * mesh.vertices;
+    const Eigen::Vector3d lo = rotated.rowwise().minCoeff(), hi = rotated.rowwise().maxCoeff();
+    pose.footprint_min = lo.head<2>();
+    pose.footprint_max = hi.head<2>();
+    pose.min_z = lo.z();
+    pose.height = hi.z() - lo.z();
+    const Eigen::Vector2d size = pose.footprint_max - pose.footprint_min;
+    pose.weight = size.x() * size.y() / std::max(pose.height, 1e-6);
+    poses.push_back(pose);
+  }
+  return poses;
+}
+
+CatalogueObject MakeCatalogueObject(int obj_id,
+                                    std::string name,
+                                    mesh::Mesh mesh,
+                                    geometry::ObjectSymmetry symmetry) {
+  SYMFM6D_CHECK(obj_id > 0, "catalogue object '", name, "': obj_id must be positive, got ", obj_id);
+  mesh.Check("catalogue object '" + name + "'");
+  if (!mesh.has_normals()) mesh::ComputeVertexNormals(mesh);
+  CatalogueObject object;
+  object.obj_id = obj_id;
+  object.name = std::move(name);
+  object.render = RenderMesh::FromMesh(mesh);
+  object.rest_poses = ComputeRestPoses(mesh);
+  object.mesh = std::move(mesh);
+  object.symmetry = std::move(symmetry);
+  return object;
+}
+
+std::vector<CatalogueObject> BuiltinCatalogue(bool with_extras,
+                                              const mesh::BuiltinOptions& options) {
+  std::vector<mesh::BuiltinObject> objects = mesh::BuiltinObjects(options);
+  if (with_extras) {
+    for (mesh::BuiltinObject& extra : mesh::ExtraSymmetricObjects(options)) {
+      objects.push_back(std::move(extra));
+    }
+  }
+  std::vector<CatalogueObject> catalogue;
+  for (mesh::BuiltinObject& object : objects) {
+    catalogue.push_back(MakeCatalogueObject(object.id, object.name, std::move(object.mesh),
+                                            std::move(object.symmetry)));
+  }
+  return catalogue;
+}
+
+void TableOptions::Check() const {
+  SYMFM6D_CHECK(size_x > 0 && size_y > 0, "table size_x/size_y must be positive, got ", size_x,
+                ", ", size_y);
+  SYMFM6D_CHECK(thickness > 0, "table thickness must be positive, got ", thickness);
+  SYMFM6D_CHECK(texture_tile_m > 0, "table texture_tile_m must be positive, got ", texture_tile_m);
+}
+
+void PlacementOptions::Check(const TableOptions& table) const {
+  SYMFM6D_CHECK(objects_min >= 1, "objects_min must be >= 1, got ", objects_min);
+  SYMFM6D_CHECK(objects_max >= objects_min, "objects_max (", objects_max,
+                ") must be >= objects_min (", objects_min, ")");
+  SYMFM6D_CHECK(area_x > 0 && area_y > 0, "area_x/area_y must be positive, got ", area_x, ", ",
+                area_y);
+  SYMFM6D_CHECK(area_x <= table.size_x && area_y <= table.size_y, "area_x × area_y (", area_x,
+                " × ", area_y, " m) must fit on the table (", table.size_x, " × ", table.size_y,
+                " m)");
+  SYMFM6D_CHECK(gap_m >= 0, "gap_m must be >= 0, got ", gap_m);
+  SYMFM6D_CHECK(upright_probability >= 0 && upright_probability <= 1,
+                "upright_probability must be in [0, 1], got ", upright_probability);
+  SYMFM6D_CHECK(attempts_per_object >= 1, "attempts_per_object must be >= 1");
+  SYMFM6D_CHECK(scene_attempts >= 1, "scene_attempts must be >= 1");
+}
+
+bool FootprintsOverlap(const Footprint& a, const Footprint& b) {
+  const Eigen::Vector2d axes[4] = {{std::cos(a.yaw), std::sin(a.yaw)},
+                                   {-std::sin(a.yaw), std::cos(a.yaw)},
+                                   {std::cos(b.yaw), std::sin(b.yaw)},
+                                   {-std::sin(b.yaw), std::cos(b.yaw)}};
+  const Eigen::Vector2d d = b.centre - a.centre;
+  for (const Eigen::Vector2d& axis : axes) {
+    const double ra = a.half_size.x() * std::abs(axis.dot(axes[0])) +
+                      a.half_size.y() * std::abs(axis.dot(axes[1]));
+    const double rb = b.half_size.x() * std::abs(axis.dot(axes[2])) +
+                      b.half_size.y() * std::abs(axis.dot(axes[3]));
+    if (std::abs(d.dot(axis)) > ra + rb) return false;
+  }
+  return true;
+}
+
+namespace {
+
+int DrawRestPose(const CatalogueObject& object, double upright_probability, core::Rng& rng) {
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  if (unit(rng) < upright_probability) return 0;
+  std::vector<double> weights;
+  for (const RestPose& pose : object.rest_poses) weights.push_back(pose.weight);
+  std::discrete_distribution<int> pick(weights.begin(), weights.end());
+  return pick(rng);
+}
+
+// One attempt at a whole scene; returns the objects placed (maybe fewer than wanted).
+std::vector<PlacedObject> TryPlace(const std::vector<CatalogueObject>& catalogue,
+                                   const PlacementOptions& options,
+                                   int wanted,
+                                   core::Rng& rng) {
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  // The order in which catalogue objects are offered: a shuffled permutation, repeated when more
+  // objects than catalogue entries are wanted (or `distinct` is off).
+  std::vector<int> order;
+  while (static_cast<int>(order.size()) < wanted + static_cast<int>(catalogue.size())) {
+    std::vector<int> permutation(catalogue.size());
+    std::iota(permutation.begin(), permutation.end(), 0);
+    std::shuffle(permutation.begin(), permutation.end(), rng);
+    if (!options.distinct) {
+      for (int& index : permutation)
+        index = static_cast<int>(unit(rng) * catalogue.size()) % static_cast<int>(catalogue.size());
+    }
+    order.insert(order.end(), permutation.begin(), permutation.end());
+  }
+  std::vector<PlacedObject> placed;
+  const double half_gap = options.gap_m / 2;
+  for (size_t next = 0; next < order.size() && static_cast<int>(placed.size()) < wanted; ++next) {
+    const int index = order[next];
+    const CatalogueObject& object = catalogue[index];
+    for (int attempt = 0; attempt < options.attempts_per_object; ++attempt) {
+      const int pose_index = DrawRestPose(object, options.upright_probability, rng);
+      const RestPose& pose = object.rest_poses[pose_index];
+      const double yaw = (2 * unit(rng) - 1) * M_PI;
+      Footprint footprint;
+      footprint.half_size = 0.5 * (pose.footprint_max - pose.footprint_min);
+      footprint.yaw = yaw;
+      const Eigen::Vector2d room =
+          Eigen::Vector2d(options.area_x, options.area_y) / 2 -
+          Eigen::Vector2d(footprint.half_size.x() * std::abs(std::cos(yaw)) +
+                              footprint.half_size.y() * std::abs(std::sin(yaw)),
+                          footprint.half_size.x() * std::abs(std::sin(yaw)) +
+                              footprint.half_size.y() * std::abs(std::cos(yaw)));
+      if (room.x() < 0 || room.y() < 0) continue;  // Does not fit the area at this yaw.
+      footprint.centre =
+          Eigen::Vector2d((2 * unit(rng) - 1) * room.x(), (2 * unit(rng) - 1) * room.y());
+      Footprint grown = footprint;
+      grown.half_size.array() += half_gap;
+      bool free = true;
+      for (const PlacedObject& other : placed) {
+        Footprint other_grown = other.footprint;
+        other_grown.half_size.array() += half_gap;
+        if (FootprintsOverlap(grown, other_grown)) {
+          free = false;
+          break;
+        }
+      }
+      if (!free) continue;
+      const Eigen::Matrix3d yaw_rotation =
+          Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+      const Eigen::Vector2d rest_centre = 0.5 * (pose.footprint_min + pose.footprint_max);
+      Eigen::Vector3d translation;
+      translation.head<2>() = footprint.centre - (yaw_rotation.topLeftCorner<2, 2>() * rest_centre);
+      translation.z() = -pose.min_z;
+      PlacedObject result;
+      result.catalogue_index = index;
+      result.obj_id = object.obj_id;
+      result.rest_pose = pose_index;
+      result.world_from_obj =
+          geometry::Rigid3d::Unchecked(yaw_rotation * pose.rotation, translation);
+      result.footprint = footprint;
+      placed.push_back(result);
+      break;
+    }
+  }
+  return placed;
+}
+
+}  // namespace
+
+std::vector<PlacedObject> PlaceObjects(const std::vector<CatalogueObject>& catalogue,
+                                       const PlacementOptions& options,
+                                       const TableOptions& table,
+                                       uint64_t seed) {
+  table.Check();
+  options.Check(table);
+  SYMFM6D_CHECK(!catalogue.empty(), "PlaceObjects: the object catalogue is empty");
+  // Up front: the objects_min smallest footprints (each object's smallest rest footprint) must fit
+  // in the area at all.
+  std::vector<double> smallest;
+  for (const CatalogueObject& object : catalogue) {
+    double best = std::numeric_limits<double>::infinity();
+    for (const RestPose& pose : object.rest_poses) {
+      const Eigen::Vector2d size =
+          pose.footprint_max - pose.footprint_min + Eigen::Vector2d::Constant(options.gap_m);
+      best = std::min(best, size.x() * size.y());
+    }
+    smallest.push_back(best);
+  }
+  std::sort(smallest.begin(), smallest.end());
+  // A lower bound of the area the objects_min smallest objects need (repeats allowed when
+  // `distinct` is off or the catalogue is too small).
+  double needed = 0;
+  const int n = static_cast<int>(smallest.size());
+  for (int k = 0; k < options.objects_min; ++k) {
+    needed += options.distinct && k < n ? smallest[k] : smallest[0];
+  }
+  const double area = options.area_x * options.area_y;
+  SYMFM6D_CHECK(needed <= area, "impossible placement: objects_min = ", options.objects_min,
+                " objects need at least ", needed, " m² of table but area_x × area_y is ", area,
+                " m²; lower objects_min/objects_max or enlarge area_x/area_y");
+
+  core::Rng count_rng(core::DeriveSeed(seed, 0));
+  const int wanted =
+      std::uniform_int_distribution<int>(options.objects_min, options.objects_max)(count_rng);
+  std::vector<PlacedObject> best;
+  for (int attempt = 0; attempt < options.scene_attempts; ++attempt) {
+    core::Rng rng(core::DeriveSeed(seed, 1 + attempt));
+    std::vector<PlacedObject> placed = TryPlace(catalogue, options, wanted, rng);
+    if (static_cast<int>(placed.size()) == wanted) return placed;
+    if (placed.size() > best.size()) best = std::move(placed);
+  }
+  SYMFM6D_CHECK(static_cast<int>(best.size()) >= options.objects_min, "impossible placement: only ",
+                best.size(), " of objects_min = ", options.objects_min,
+                " objects fit on area_x × area_y = ", options.area_x, " × ", options.area_y,
+                " m after ", options.scene_attempts,
+                " attempts; lower objects_min/objects_max or enlarge area_x/area_y");
+  SYMFM6D_LOG_DEBUG("placement: {} of {} wanted objects fit", best.size(), wanted);
+  return best;
+}
+
+}  // namespace symfm6d::render
