@@ -6,6 +6,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cstdlib>
 #include <cstring>
 #include <fstream>
 #include <set>
@@ -458,6 +459,42 @@ TEST(StateDict, ReadsPythonTorchSave) {
     EXPECT_NE(std::string(e.what()).find("torch.save(dict(state_dict), path)"), std::string::npos)
         << e.what();
   }
+}
+
+// Reference checkpoints hold OrderedDicts, which LibTorch 1.13 cannot read: scripts/
+// convert_checkpoint.py re-saves them as plain dicts (uses Debian's python3-torch).
+TEST(StateDict, ConvertScriptMakesReferenceCheckpointsReadable) {
+  const std::string source_dir = SYMFM6D_SOURCE_DIR;
+  const std::string out_dir = ::testing::TempDir();
+  ASSERT_EQ(std::system("/usr/bin/python3 -c 'import torch' 2>/dev/null"), 0)
+      << "python3-torch is missing: run scripts/install_deps.sh";
+  // A Lightning-style .ckpt: {"epoch": ..., "state_dict": OrderedDict(model.* → tensor)}.
+  const std::string ckpt = out_dir + "/lightning_style.ckpt";
+  const std::string make =
+      "/usr/bin/python3 -c \"import torch, collections; torch.save({'epoch': 3, "
+      "'state_dict': collections.OrderedDict([('model.a.weight', torch.arange(6.).reshape(2, 3) / "
+      "10), "
+      "('model.a.bias', torch.tensor([0.5, -0.5]))])}, '" +
+      ckpt + "')\"";
+  ASSERT_EQ(std::system(make.c_str()), 0);
+  for (const std::string& input : {source_dir + "/tests/models/data/ordered_dict_state.pt", ckpt}) {
+    SCOPED_TRACE(input);
+    const std::string converted = out_dir + "/converted.pt";
+    const std::string command = "/usr/bin/python3 " + source_dir +
+                                "/scripts/convert_checkpoint.py " + input + " " + converted +
+                                " > /dev/null";
+    ASSERT_EQ(std::system(command.c_str()), 0);
+    torch::nn::Module module;
+    auto linear = module.register_module("a", torch::nn::Linear(3, 2));
+    const LoadStateDictReport report = LoadStateDict(module, ReadStateDict(converted));
+    EXPECT_EQ(report.loaded, 2);
+    EXPECT_FLOAT_EQ(linear->bias[1].item<float>(), -0.5f);
+  }
+  EXPECT_NE(
+      std::system(("/usr/bin/python3 " + source_dir +
+                   "/scripts/convert_checkpoint.py /no/such/file " + out_dir + "/x.pt 2> /dev/null")
+                      .c_str()),
+      0);
 }
 
 }  // namespace
