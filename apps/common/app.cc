@@ -1,11 +1,11 @@
 #include "apps/common/app.h"
 
 #include "symfm6d/core/check.h"
+#include "symfm6d/core/file_io.h"
 #include "symfm6d/core/logging.h"
 
 #include <cstdio>
 #include <filesystem>
-#include <fstream>
 #include <iostream>
 
 #include <sys/resource.h>
@@ -37,23 +37,9 @@ int RunApp(CLI::App* app, int argc, char** argv, const std::function<void()>& bo
 }
 
 void WriteFileAtomic(const std::string& path, const std::string& text) {
-  namespace fs = std::filesystem;
-  const fs::path target(path);
-  if (target.has_parent_path()) fs::create_directories(target.parent_path());
-  const fs::path temporary = target.string() + ".tmp";
-  {
-    std::ofstream file(temporary, std::ios::binary | std::ios::trunc);
-    SYMFM6D_CHECK(file.good(), path, ": cannot open for writing");
-    file << text;
-    file.flush();
-    SYMFM6D_CHECK(file.good(), path, ": write failed (disk full?)");
-  }
-  std::error_code error;
-  fs::rename(temporary, target, error);
-  if (error) {
-    fs::remove(temporary);
-    SYMFM6D_THROW(path, ": cannot rename the temporary file (", error.message(), ")");
-  }
+  const std::filesystem::path target(path);
+  if (target.has_parent_path()) std::filesystem::create_directories(target.parent_path());
+  core::WriteFileAtomic(path, text);
 }
 
 double PeakRssMiB() {

@@ -20,8 +20,7 @@ struct CommonFlags {
 /// bad flags), symfm6d::core::Error and std::exception print one "error: ..." line (exit 1).
 int RunApp(CLI::App* app, int argc, char** argv, const std::function<void()>& body);
 
-/// Writes `text` to `path` atomically: a temporary file in the same folder, then rename, so a
-/// reader never sees a half-written file. Creates the parent folders. Throws on failure.
+/// core::WriteFileAtomic after creating the parent folders.
 void WriteFileAtomic(const std::string& path, const std::string& text);
 
 /// Peak resident set size of this process so far, in MiB.

@@ -257,23 +257,6 @@ std::string ObjText(const Mesh& mesh,
 
 }  // namespace
 
-void WriteFileAtomic(const std::string& path, const std::string& content) {
-  const std::string tmp = path + ".tmp";
-  {
-    std::ofstream file(tmp, std::ios::binary | std::ios::trunc);
-    SYMFM6D_CHECK(file.good(), path, ": cannot open ", tmp, " for writing");
-    file.write(content.data(), static_cast<std::streamsize>(content.size()));
-    file.flush();
-    SYMFM6D_CHECK(file.good(), path, ": writing ", tmp, " failed (disk full?)");
-  }
-  std::error_code error;
-  fs::rename(tmp, path, error);
-  if (error) {
-    fs::remove(tmp);
-    SYMFM6D_THROW(path, ": cannot rename ", tmp, " (", error.message(), ")");
-  }
-}
-
 void WriteImageAtomic(const std::string& path, const cv::Mat& image) {
   SYMFM6D_CHECK(!image.empty(), path, ": cannot write an empty image");
   std::vector<uchar> bytes;

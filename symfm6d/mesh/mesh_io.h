@@ -14,6 +14,7 @@
 // last, so an interrupted write never leaves a model that names a missing texture.
 #pragma once
 
+#include "symfm6d/core/file_io.h"
 #include "symfm6d/mesh/mesh.h"
 
 #include <string>
@@ -50,9 +51,8 @@ void WriteMesh(const Mesh& mesh, const std::string& path, const MeshWriteOptions
 /// `comment TextureFile` when textured.
 void WriteBopPly(const Mesh& mesh, const std::string& path);
 
-/// Writes `content` to `path` atomically (through `path.tmp` and a rename). Throws naming the
-/// file.
-void WriteFileAtomic(const std::string& path, const std::string& content);
+/// Writes `content` to `path` atomically (core/file_io.h).
+using core::WriteFileAtomic;
 
 /// Writes an image (format from the extension, e.g. `.png`) atomically. Throws naming the file.
 void WriteImageAtomic(const std::string& path, const cv::Mat& image);
