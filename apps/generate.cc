@@ -3,6 +3,7 @@
 //   symfm6d_generate --out data/mv_fixcam --scenes 100 --seed 0 --rig fixcam|wigglecam|symmovcam
 //       [--config configs/generate/default.yaml] [--width 640 --height 480]
 //       [--objects-min 8 --objects-max 16] [--view-sets 1] [--threads 2] [--depth-noise]
+//       [--objects 1,2,13] [--split train]
 //
 // Writes OUT/models/ (PLY in mm, models_info.json with the exact symmetries), OUT/camera.json,
 // OUT/{split}/{scene:06d}/ (see symfm6d/render/bop_writer.h), OUT/preview.png (RGB, coloured
@@ -13,6 +14,7 @@
 #include "symfm6d/core/logging.h"
 #include "symfm6d/core/progress.h"
 #include "symfm6d/core/random.h"
+#include "symfm6d/core/text.h"
 #include "symfm6d/core/timer.h"
 #include "symfm6d/render/bop_writer.h"
 #include "symfm6d/render/generator.h"
@@ -21,6 +23,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include <algorithm>
 #include <atomic>
 #include <cstdio>
 #include <exception>
@@ -29,7 +32,6 @@
 #include <thread>
 
 #include "apps/common/app.h"
-#include <malloc.h>
 
 namespace symfm6d::apps {
 namespace {
@@ -46,15 +48,12 @@ struct GenerateFlags {
   int threads = 0;
   bool depth_noise = false;
   bool extras = false;
+  std::string objects;
   int png_compression = -1;
   bool mask_1bit = false;
 };
 
 void RunGenerate(const CommonFlags& common, const GenerateFlags& flags, const CLI::App& app) {
-  // Keep freed image buffers in the heap instead of returning them to the system after every
-  // view: fresh pages cost more page faults than rendering.
-  mallopt(M_MMAP_THRESHOLD, 32 << 20);  // The largest value glibc accepts on 64-bit.
-  mallopt(M_TRIM_THRESHOLD, 1 << 30);
   core::SetLogLevel(core::ParseLogLevel(common.log_level));
   SYMFM6D_CHECK(flags.scenes >= 1, "--scenes must be >= 1, got ", flags.scenes);
   render::SceneOptions options;
@@ -77,7 +76,25 @@ void RunGenerate(const CommonFlags& common, const GenerateFlags& flags, const CL
       flags.threads > 0 ? flags.threads : std::max(1u, std::thread::hardware_concurrency());
 
   core::Timer setup_timer;
-  const std::vector<render::CatalogueObject> catalogue = render::BuiltinCatalogue(flags.extras);
+  std::vector<render::CatalogueObject> catalogue = render::BuiltinCatalogue(flags.extras);
+  if (!flags.objects.empty()) {
+    std::vector<render::CatalogueObject> chosen;
+    for (const std::string& part : core::SplitList(flags.objects)) {
+      int id = 0;
+      try {
+        id = std::stoi(part);
+      } catch (const std::exception&) {
+        SYMFM6D_THROW("--objects: '", part, "' is not an object id");
+      }
+      auto it = std::find_if(catalogue.begin(), catalogue.end(),
+                             [&](const render::CatalogueObject& o) { return o.obj_id == id; });
+      SYMFM6D_CHECK(it != catalogue.end(), "--objects: no built-in object ", id, " (1-21",
+                    flags.extras ? ", 22-24" : "; 22-24 with --extras", ")");
+      chosen.push_back(*it);
+    }
+    SYMFM6D_CHECK(!chosen.empty(), "--objects: empty list");
+    catalogue = std::move(chosen);
+  }
   const render::SceneAssets assets = render::MakeSceneAssets(options, common.seed);
   namespace fs = std::filesystem;
   fs::create_directories(flags.out);
@@ -210,6 +227,8 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_flag("--depth-noise", flags.depth_noise, "Kinect-like depth noise");
   app.add_flag("--extras", flags.extras, "also the extra symmetric objects (ids 22-24)");
+  app.add_option("--objects", flags.objects,
+                 "comma-separated built-in object ids to use (default: all)");
   app.add_option("--png-compression", flags.png_compression,
                  "zlib level 0-9, -1: OpenCV's fast default")
       ->capture_default_str();

@@ -7,7 +7,9 @@
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
+#include <limits>
 
+#include <malloc.h>
 #include <sys/resource.h>
 
 namespace symfm6d::apps {
@@ -25,6 +27,12 @@ int RunApp(CLI::App* app, int argc, char** argv, const std::function<void()>& bo
   } catch (const CLI::ParseError& e) {
     return app->exit(e);
   }
+  // Keep freed buffers in the heap instead of returning them to the system: every training step
+  // and every rendered view frees and reallocates the same large tensors and images, and fresh
+  // pages cost more in page faults than the work (measured: a CPU training step's forward pass
+  // 1.5 s → 0.65 s).
+  mallopt(M_MMAP_MAX, 0);
+  mallopt(M_TRIM_THRESHOLD, std::numeric_limits<int>::max());
   try {
     body();
     return 0;

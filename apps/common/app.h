@@ -18,6 +18,7 @@ struct CommonFlags {
 
 /// Runs `body` after parsing; returns the process exit code. CLI errors print usage (exit 2 for
 /// bad flags), symfm6d::core::Error and std::exception print one "error: ..." line (exit 1).
+/// Before `body`, glibc's allocator is told to keep freed memory (no mmap, no trimming).
 int RunApp(CLI::App* app, int argc, char** argv, const std::function<void()>& body);
 
 /// core::WriteFileAtomic after creating the parent folders.

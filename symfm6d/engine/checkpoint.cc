@@ -198,31 +198,44 @@ void LoadCheckpoint(const std::string& path,
   c10::IValue value;
   archive.read("architecture", value);
   const std::string architecture = value.toStringRef();
-  SYMFM6D_CHECK(expected_architecture.empty() || architecture == expected_architecture, path,
-                ": checkpoint of another architecture:\n  file:     ", architecture,
-                "\n  expected: ", expected_architecture);
   torch::serialize::InputArchive weights;
   archive.read("model", weights);
-  std::string mismatches;
-  torch::NoGradGuard no_grad;
-  auto load = [&](const std::string& name, torch::Tensor& target, bool is_buffer) {
+  // Check every tensor before copying any, so a mismatch leaves the model untouched and the
+  // error lists all of them.
+  std::vector<std::pair<torch::Tensor, torch::Tensor>> copies;  // (target, stored)
+  std::vector<std::string> mismatches;
+  auto check = [&](const std::string& name, const torch::Tensor& target, bool is_buffer) {
     torch::Tensor stored;
     if (!weights.try_read(name, stored, is_buffer)) {
-      mismatches += "\n  missing: " + name;
-      return;
-    }
-    if (stored.sizes() != target.sizes()) {
+      mismatches.push_back("missing: " + name);
+    } else if (stored.sizes() != target.sizes()) {
       std::ostringstream line;
-      line << "\n  shape: " << name << " is " << stored.sizes() << " in the file, "
-           << target.sizes() << " in the model";
-      mismatches += line.str();
-      return;
+      line << "shape: " << name << " is " << stored.sizes() << " in the file, " << target.sizes()
+           << " in the model";
+      mismatches.push_back(line.str());
+    } else {
+      copies.emplace_back(target, stored);
     }
-    target.copy_(stored);
   };
-  for (auto& p : model.named_parameters()) load(p.key(), p.value(), false);
-  for (auto& b : model.named_buffers()) load(b.key(), b.value(), true);
-  SYMFM6D_CHECK(mismatches.empty(), path, ": the checkpoint does not fit the model:", mismatches);
+  for (const auto& p : model.named_parameters()) check(p.key(), p.value(), false);
+  for (const auto& b : model.named_buffers()) check(b.key(), b.value(), true);
+  std::string listed;
+  const size_t shown = std::min<size_t>(mismatches.size(), 12);
+  for (size_t i = 0; i < shown; ++i) listed += "\n  " + mismatches[i];
+  if (mismatches.size() > shown)
+    listed += "\n  ... and " + std::to_string(mismatches.size() - shown) + " more";
+  SYMFM6D_CHECK(expected_architecture.empty() || architecture == expected_architecture, path,
+                ": checkpoint of another architecture:\n  file:     ", architecture,
+                "\n  expected: ", expected_architecture,
+                mismatches.empty()
+                    ? std::string("\n  (every tensor has the same shape)")
+                    : "\n" + std::to_string(mismatches.size()) + " tensors do not fit:" + listed);
+  SYMFM6D_CHECK(mismatches.empty(), path, ": the checkpoint does not fit the model (",
+                mismatches.size(), " tensors):", listed);
+  {
+    torch::NoGradGuard no_grad;
+    for (auto& [target, stored] : copies) target.copy_(stored);
+  }
   if (optimizer != nullptr) {
     torch::serialize::InputArchive optimizer_archive;
     SYMFM6D_CHECK(archive.try_read("optimizer", optimizer_archive), path, ": no optimiser state");

@@ -86,9 +86,11 @@ std::vector<EpochSummary> Train(models::PoseNet& model,
     double loss_sum = 0;
     int64_t loss_count = 0;
     core::Timer timer;
+    double data_s = 0, compute_s = 0;
     for (int64_t position = state.data_position; position + options.batch_size <= per_epoch;
          position += options.batch_size) {
       if (options.max_steps >= 0 && state.step >= options.max_steps) break;
+      core::Timer step_timer;
       std::vector<data::Batch> parts;
       for (int64_t i = position; i < position + options.batch_size; ++i) {
         std::optional<data::Batch> batch = source.Get(epoch, i);
@@ -103,12 +105,16 @@ std::vector<EpochSummary> Train(models::PoseNet& model,
       state.data_position = position + options.batch_size;
       if (parts.empty()) continue;
       const data::Batch batch = data::Collate(parts);
+      data_s += step_timer.ElapsedSeconds();
+      step_timer.Restart();
       if (options.schedule == TrainerOptions::Schedule::kCyclic)
         SetLearningRate(optimizer, cyclic.At(state.step));
       optimizer.zero_grad();
-      const losses::LossTerms terms =
-          losses::ComputeLoss(model->forward(batch.input), batch.targets, options.loss);
+      const models::ModelOutput output = model->forward(batch.input);
+      const double forward_s = step_timer.ElapsedSeconds();
+      const losses::LossTerms terms = losses::ComputeLoss(output, batch.targets, options.loss);
       const double loss = terms.total.item<double>();
+      const double loss_s = step_timer.ElapsedSeconds();
       SYMFM6D_CHECK(std::isfinite(loss), "training stopped: the loss is ", loss, " at epoch ",
                     epoch, ", step ", state.step, " (seg ", terms.seg.item<double>(), ", kp ",
                     terms.kp.item<double>(), ", ctr ", terms.ctr.item<double>(),
@@ -116,7 +122,14 @@ std::vector<EpochSummary> Train(models::PoseNet& model,
       terms.total.backward();
       if (options.clip_grad_norm > 0)
         torch::nn::utils::clip_grad_norm_(UniqueParameters(*model), options.clip_grad_norm);
+      const double backward_s = step_timer.ElapsedSeconds();
       optimizer.step();
+      SYMFM6D_LOG_DEBUG(
+          "step {}: forward {:.3f} s, loss {:.3f} s, backward {:.3f} s, optimiser "
+          "{:.3f} s",
+          state.step + 1, forward_s, loss_s - forward_s, backward_s - loss_s,
+          step_timer.ElapsedSeconds() - backward_s);
+      compute_s += step_timer.ElapsedSeconds();
       ++state.step;
       loss_sum += loss;
       ++loss_count;
@@ -136,6 +149,13 @@ std::vector<EpochSummary> Train(models::PoseNet& model,
     }
     bar.Finish();
     metrics.flush();
+    if (loss_count > 0) {
+      SYMFM6D_LOG_INFO(
+          "epoch {}: {} steps, {:.2f} s per step computing, {:.2f} s per step "
+          "waiting for data",
+          epoch + 1, loss_count, compute_s / static_cast<double>(loss_count),
+          data_s / static_cast<double>(loss_count));
+    }
     const bool epoch_done = state.data_position + options.batch_size > per_epoch;
     summary.train_loss = loss_count > 0 ? loss_sum / static_cast<double>(loss_count) : 0.0;
     if (epoch_done) {

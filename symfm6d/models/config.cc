@@ -1,6 +1,7 @@
 #include "symfm6d/models/config.h"
 
 #include "symfm6d/core/check.h"
+#include "symfm6d/core/text.h"
 #include "symfm6d/models/network.h"
 
 #include <yaml-cpp/yaml.h>
@@ -11,27 +12,6 @@
 
 namespace symfm6d::models {
 namespace {
-
-size_t EditDistance(const std::string& a, const std::string& b) {
-  std::vector<size_t> row(b.size() + 1);
-  for (size_t j = 0; j <= b.size(); ++j) row[j] = j;
-  for (size_t i = 1; i <= a.size(); ++i) {
-    size_t diagonal = row[0];
-    row[0] = i;
-    for (size_t j = 1; j <= b.size(); ++j) {
-      const size_t up = row[j];
-      row[j] = std::min({row[j] + 1, row[j - 1] + 1, diagonal + (a[i - 1] == b[j - 1] ? 0 : 1)});
-      diagonal = up;
-    }
-  }
-  return row[b.size()];
-}
-
-std::string Nearest(const std::string& key, const std::vector<std::string>& valid) {
-  return *std::min_element(valid.begin(), valid.end(), [&](const auto& x, const auto& y) {
-    return EditDistance(key, x) < EditDistance(key, y);
-  });
-}
 
 template <typename T>
 T As(const YAML::Node& node, const std::string& key, const std::string& source) {
@@ -85,8 +65,8 @@ ModelConfig ParseModelConfig(const std::string& yaml_text, const std::string& so
     } else if (key == "up_dropout") {
       o.up_dropout(As<double>(value, key, source));
     } else {
-      SYMFM6D_THROW(source, ": unknown key '", key, "' (did you mean '", Nearest(key, valid),
-                    "'?)");
+      SYMFM6D_THROW(source, ": unknown key '", key, "' (did you mean '",
+                    core::NearestKey(key, valid), "'?)");
     }
   }
   const std::vector<std::string> names = ModelNames();

@@ -1,0 +1,173 @@
+// symfm6d_train: trains FFB6D / SyMFM6D on a BOP dataset.
+//
+//   symfm6d_train --config configs/train/default.yaml --run-dir runs/NAME
+//       [--set section.key=value ...] [--resume] [--threads N] [--seed S] [--device cpu|cuda]
+//   symfm6d_train --plot RUN_DIR        (redraw RUN_DIR/curves.png from metrics.jsonl)
+//
+// The run directory receives config.yaml (the resolved configuration), train.log, metrics.jsonl
+// (one JSON line per step and per validation), last.pt and best.pt (atomic checkpoints),
+// curves.png and summary.json.
+#include "symfm6d/core/check.h"
+#include "symfm6d/core/logging.h"
+#include "symfm6d/core/random.h"
+#include "symfm6d/core/timer.h"
+#include "symfm6d/engine/checkpoint.h"
+#include "symfm6d/engine/data_source.h"
+#include "symfm6d/engine/evaluator.h"
+#include "symfm6d/engine/experiment.h"
+#include "symfm6d/engine/visualize.h"
+#include "symfm6d/tensor/tensor.h"
+
+#include <nlohmann/json.hpp>
+#include <torch/torch.h>
+
+#include <filesystem>
+
+#include "apps/common/app.h"
+
+namespace symfm6d::apps {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct TrainFlags {
+  std::string config;
+  std::string run_dir;
+  std::vector<std::string> overrides;
+  bool resume = false;
+  std::string plot;
+  bool no_progress = false;
+};
+
+void RunTrain(const CommonFlags& common, const TrainFlags& flags) {
+  core::SetLogLevel(core::ParseLogLevel(common.log_level));
+  if (!flags.plot.empty()) {
+    std::printf("%s\n", engine::WriteTrainingCurves(flags.plot).c_str());
+    return;
+  }
+  SYMFM6D_CHECK(!flags.run_dir.empty(), "--run-dir is required");
+  engine::ExperimentConfig config = engine::LoadExperimentConfig(flags.config, flags.overrides);
+  SYMFM6D_CHECK(!config.data.dataset.empty(),
+                "data.dataset is not set (in the config or with --set data.dataset=DIR)");
+  const torch::Device device = tensor::ParseDevice(common.device);
+  if (config.threads > 0) torch::set_num_threads(config.threads);
+  tensor::SeedEverything(common.seed);
+
+  // The run directory: refuse to mix two runs unless resuming.
+  const fs::path run(flags.run_dir);
+  if (!flags.resume && fs::exists(run / "last.pt")) {
+    SYMFM6D_THROW(flags.run_dir,
+                  " already holds a run (last.pt); use --resume to continue it or another "
+                  "--run-dir");
+  }
+
+  core::Timer timer;
+  data::ObjectModels object_models =
+      data::LoadBopObjectModels(config.data.dataset, config.data.objects);
+  for (const auto& [id, model] : object_models) {
+    SYMFM6D_CHECK(id < config.model.options.n_classes(), config.data.dataset, "/models: object id ",
+                  id, " needs model.n_classes > ", id, " (it is ", config.model.options.n_classes(),
+                  ")");
+  }
+  auto train_set = std::make_shared<const data::MultiViewDataset>(
+      config.DatasetOptionsFor(config.data.train_split, true, common.seed), object_models);
+  std::shared_ptr<const data::MultiViewDataset> val_set;
+  if (fs::is_directory(fs::path(config.data.dataset) / config.data.val_split)) {
+    val_set = std::make_shared<const data::MultiViewDataset>(
+        config.DatasetOptionsFor(config.data.val_split, false, common.seed), object_models);
+  } else {
+    SYMFM6D_LOG_WARNING(
+        "no '{}' split in {}: training without validation (best.pt is not "
+        "written)",
+        config.data.val_split, config.data.dataset);
+  }
+  SYMFM6D_LOG_INFO("{} objects, {} training samples, {} validation samples ({:.1f} s)",
+                   object_models.size(), train_set->size(), val_set ? val_set->size() : 0,
+                   timer.ElapsedSeconds());
+
+  // Everything is readable: only now the run directory is created (a failed start leaves none).
+  fs::create_directories(run);
+  core::AddLogFile((run / "train.log").string());
+  WriteFileAtomic((run / "config.yaml").string(), config.ToYaml());
+  if (val_set) data::WriteViewGroups((run / "val_groups.json").string(), val_set->Groups(0));
+  SYMFM6D_LOG_INFO("run {}: {} (config {})", flags.run_dir,
+                   engine::ArchitectureString(config.model),
+                   flags.config.empty() ? "defaults" : flags.config);
+
+  models::PoseNet model = models::CreateModel(config.model.model, config.model.options);
+  if (!config.init_checkpoint.empty() && !flags.resume) {
+    // Weights only; the architecture may differ in name (a single-view FFB6D run starting a
+    // multi-view one) but every tensor must match in shape.
+    engine::LoadCheckpoint(config.init_checkpoint, *model, nullptr, nullptr, "");
+    SYMFM6D_LOG_INFO("initialised from {}", config.init_checkpoint);
+  }
+  model->to(device);
+
+  engine::TrainerOptions options = config.train;
+  options.run_dir = flags.run_dir;
+  options.architecture = engine::ArchitectureString(config.model);
+  options.resume = flags.resume;
+  options.progress = !flags.no_progress;
+  data::LoaderOptions loader;
+  loader.workers = config.data.workers;
+  loader.seed = common.seed;
+  engine::DatasetSource source(train_set, loader);
+
+  engine::ValidateFn validate;
+  if (val_set) {
+    validate = [&](models::PoseNet& net) {
+      engine::EvaluateOptions eval_options;
+      eval_options.config = config.eval;
+      eval_options.loss = config.train.loss;
+      eval_options.device = device;
+      eval_options.workers = config.data.workers;
+      eval_options.progress = !flags.no_progress;
+      eval_options.label = "validate";
+      const engine::EvaluationResult r = engine::Evaluate(net, val_set, eval_options);
+      SYMFM6D_LOG_INFO(
+          "validation: loss {:.4f}, ADD-S AUC {:.2f}, ADD(-S) AUC {:.2f} over {} "
+          "objects",
+          r.mean_loss, r.summary.all.adds_auc, r.summary.all.add_or_adds_auc, r.instances.size());
+      return std::make_pair(r.mean_loss, r.summary.all.adds_auc);
+    };
+  }
+  const std::vector<engine::EpochSummary> epochs = engine::Train(model, source, options, validate);
+  const std::string curves = engine::WriteTrainingCurves(flags.run_dir);
+
+  nlohmann::json summary = {{"architecture", options.architecture},
+                            {"train_samples", train_set->size()},
+                            {"val_samples", val_set ? val_set->size() : 0},
+                            {"seconds", timer.ElapsedSeconds()},
+                            {"skipped_samples", source.skipped()},
+                            {"peak_rss_mib", PeakRssMiB()},
+                            {"epochs", nlohmann::json::array()}};
+  for (const engine::EpochSummary& e : epochs) {
+    summary["epochs"].push_back({{"epoch", e.epoch + 1},
+                                 {"train_loss", e.train_loss},
+                                 {"validation_loss", e.validation_loss},
+                                 {"validation_adds_auc", e.validation_metric},
+                                 {"skipped", e.skipped}});
+  }
+  WriteFileAtomic((run / "summary.json").string(), summary.dump(2) + "\n");
+  std::printf("trained %zu epoch(s) in %s; checkpoints in %s, curves %s\n", epochs.size(),
+              core::FormatDuration(timer.ElapsedSeconds()).c_str(), flags.run_dir.c_str(),
+              curves.c_str());
+}
+
+}  // namespace
+}  // namespace symfm6d::apps
+
+int main(int argc, char** argv) {
+  using namespace symfm6d::apps;
+  CLI::App app("symfm6d_train: train FFB6D / SyMFM6D on a BOP dataset");
+  CommonFlags common;
+  TrainFlags flags;
+  common.Add(&app);
+  app.add_option("--config", flags.config, "experiment YAML (configs/train/*.yaml)");
+  app.add_option("--run-dir", flags.run_dir, "run directory (config, log, metrics, checkpoints)");
+  app.add_option("--set", flags.overrides, "override a config key: section.key=value")->take_all();
+  app.add_flag("--resume", flags.resume, "continue the run in --run-dir from last.pt");
+  app.add_option("--plot", flags.plot, "only redraw RUN_DIR/curves.png and exit");
+  app.add_flag("--no-progress", flags.no_progress, "no progress bars (log lines only)");
+  return RunApp(&app, argc, argv, [&] { RunTrain(common, flags); });
+}

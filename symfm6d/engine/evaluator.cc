@@ -1,0 +1,156 @@
+#include "symfm6d/engine/evaluator.h"
+
+#include "symfm6d/core/check.h"
+#include "symfm6d/core/logging.h"
+#include "symfm6d/core/progress.h"
+#include "symfm6d/core/timer.h"
+#include "symfm6d/data/loader.h"
+#include "symfm6d/eval/pose_error.h"
+
+#include <limits>
+
+namespace symfm6d::engine {
+
+std::map<int, ClassModel> ClassModels(const data::ObjectModels& models) {
+  std::map<int, ClassModel> classes;
+  for (const auto& [id, model] : models) {
+    ClassModel c;
+    c.keypoints_in_obj = model.keypoints_in_obj;
+    c.centre_in_obj = model.centre_in_obj;
+    c.radius = model.radius_m;
+    classes[id] = c;
+  }
+  return classes;
+}
+
+std::vector<int> SymmetricClassIds(const data::ObjectModels& models) {
+  std::vector<int> ids;
+  for (const auto& [id, model] : models) {
+    if (model.symmetric()) ids.push_back(id);
+  }
+  return ids;
+}
+
+EvaluationResult Evaluate(models::PoseNet& model,
+                          std::shared_ptr<const data::MultiViewDataset> dataset,
+                          const EvaluateOptions& options,
+                          const SampleCallback& callback) {
+  SYMFM6D_CHECK(dataset != nullptr, "Evaluate: no dataset");
+  options.config.pose.Check();
+  torch::NoGradGuard no_grad;
+  const bool was_training = model->is_training();
+  model->eval();
+  const std::map<int, ClassModel> classes = ClassModels(dataset->models());
+  std::map<int, std::unique_ptr<eval::AddSEvaluator>> adds;
+  for (const auto& [id, m] : dataset->models())
+    adds[id] = std::make_unique<eval::AddSEvaluator>(m.model_points);
+
+  int64_t n = dataset->size();
+  if (options.config.max_samples >= 0) n = std::min<int64_t>(n, options.config.max_samples);
+  data::LoaderOptions loader_options;
+  loader_options.workers = options.workers;
+  loader_options.shuffle = false;
+  data::EpochLoader loader(dataset, 0, 0, loader_options);
+  core::ProgressOptions progress;
+  progress.enabled = options.progress;
+  core::ProgressBar bar(std::max<int64_t>(n, 1), options.label, "sample", progress);
+
+  EvaluationResult result;
+  double loss_sum = 0;
+  int64_t num_estimates = 0;
+  core::Timer load_timer;
+  for (int64_t i = 0; i < n; ++i) {
+    std::optional<data::Example> example = loader.Next();
+    SYMFM6D_CHECK(example.has_value(), "Evaluate: the loader ended early at ", i);
+    const double load_s = load_timer.ElapsedSeconds();
+    if (!example->ok()) {
+      ++result.skipped;
+      SYMFM6D_LOG_WARNING("{}: skipping sample {}: {}", options.label, i, example->error);
+      bar.Update(1);
+      load_timer.Restart();
+      continue;
+    }
+    const data::LoadedSample& loaded = *example->sample;
+    const data::Batch batch = data::ToDevice(*example->batch, options.device);
+    SampleResult sample;
+    sample.group = loaded.group;
+    sample.load_s = load_s;
+    core::Timer timer;
+    const models::ModelOutput output = model->forward(batch.input);
+    sample.loss = losses::ComputeLoss(output, batch.targets, options.loss).total.item<double>();
+    sample.forward_s = timer.ElapsedSeconds();
+    timer.Restart();
+    const models::ModelOutput cpu{output.seg_logits.cpu(), output.kp_offsets.cpu(),
+                                  output.ctr_offsets.cpu()};
+    sample.estimates =
+        EstimatePoses(cpu, 0, batch.input.cld_xyz[0][0].cpu(), classes, options.config.pose);
+    sample.pose_s = timer.ElapsedSeconds();
+    num_estimates += static_cast<int64_t>(sample.estimates.size());
+
+    // Labelled points per class in the fused cloud (the generator places each object once, so a
+    // class is an instance; with repeated objects every instance of a class gets the count).
+    std::map<int, int64_t> labelled;
+    for (int32_t label : loaded.sample.targets.labels) {
+      if (label > 0) ++labelled[label];
+    }
+    std::vector<bool> used(sample.estimates.size(), false);
+    for (const preprocess::ObjectTarget& gt : loaded.objects) {
+      const int64_t count = labelled.count(gt.class_id) ? labelled[gt.class_id] : 0;
+      if (count < options.config.min_object_points || adds.count(gt.class_id) == 0) continue;
+      ObjectResult object;
+      object.class_id = gt.class_id;
+      object.cam0_from_obj_gt = gt.cam0_from_obj;
+      object.labelled_points = count;
+      object.add = object.adds = std::numeric_limits<double>::infinity();
+      const eval::AddSEvaluator& evaluator = *adds.at(gt.class_id);
+      int best = -1;
+      double best_adds = std::numeric_limits<double>::infinity();
+      for (size_t e = 0; e < sample.estimates.size(); ++e) {
+        if (used[e] || sample.estimates[e].class_id != gt.class_id) continue;
+        const double d = evaluator.AddS(sample.estimates[e].cam0_from_obj, gt.cam0_from_obj);
+        if (best < 0 || d < best_adds) {
+          best = static_cast<int>(e);
+          best_adds = d;
+        }
+      }
+      if (best >= 0) {
+        used[best] = true;
+        object.estimate = sample.estimates[best];
+        object.adds = best_adds;
+        object.add =
+            eval::Add(evaluator.model_points(), object.estimate->cam0_from_obj, gt.cam0_from_obj);
+      }
+      result.instances.push_back({object.class_id, object.add, object.adds});
+      sample.objects.push_back(object);
+    }
+    loss_sum += sample.loss;
+    result.mean_forward_s += sample.forward_s;
+    result.mean_pose_s += sample.pose_s;
+    result.mean_load_s += sample.load_s;
+    if (callback) callback(loaded, output, sample);
+    result.samples.push_back(std::move(sample));
+    char postfix[64];
+    std::snprintf(postfix, sizeof(postfix), "%zu objects scored", result.instances.size());
+    bar.Update(1, postfix);
+    load_timer.Restart();
+  }
+  bar.Finish();
+  if (was_training) model->train();
+  const double used_samples = static_cast<double>(result.samples.size());
+  SYMFM6D_CHECK(used_samples > 0, options.label, ": no usable sample among ", n, " (",
+                result.skipped, " skipped)");
+  result.mean_loss = loss_sum / used_samples;
+  result.mean_pose_s_per_object =
+      num_estimates > 0 ? result.mean_pose_s / static_cast<double>(num_estimates) : 0.0;
+  result.mean_forward_s /= used_samples;
+  result.mean_pose_s /= used_samples;
+  result.mean_load_s /= used_samples;
+  if (!result.instances.empty()) {
+    result.summary =
+        eval::SummarizeMetrics(result.instances, SymmetricClassIds(dataset->models()),
+                               options.config.max_threshold_m, options.config.accuracy_threshold_m);
+  }
+  return result;
+}
+
+}  // namespace symfm6d::engine

@@ -1,0 +1,77 @@
+// Evaluation of a model on a dataset: forward pass, pose stage, matching to the ground truth,
+// ADD / ADD-S per object and the YCB-Video summary (per class, pooled "All", mean over classes).
+// Shared by symfm6d_train (validation each epoch) and symfm6d_eval.
+#pragma once
+
+#include "symfm6d/data/dataset.h"
+#include "symfm6d/engine/experiment.h"
+#include "symfm6d/engine/pose_estimation.h"
+#include "symfm6d/eval/auc.h"
+#include "symfm6d/losses/losses.h"
+#include "symfm6d/models/network.h"
+
+#include <torch/torch.h>
+
+#include <functional>
+#include <map>
+#include <memory>
+#include <vector>
+
+namespace symfm6d::engine {
+
+/// The pose stage's view of the object models.
+std::map<int, ClassModel> ClassModels(const data::ObjectModels& models);
+
+/// The symmetric classes of `models` (ADD-S in ADD(-S)).
+std::vector<int> SymmetricClassIds(const data::ObjectModels& models);
+
+/// One scored ground-truth object of a sample.
+struct ObjectResult {
+  int class_id = 0;
+  geometry::Rigid3d cam0_from_obj_gt;
+  std::optional<PoseEstimate> estimate;  ///< Empty: missed (errors are +inf).
+  int64_t labelled_points = 0;           ///< Its points in the fused cloud.
+  double add = 0, adds = 0;              ///< Metres.
+};
+
+struct SampleResult {
+  data::ViewGroup group;
+  std::vector<PoseEstimate> estimates;  ///< Every pose the stage returned.
+  std::vector<ObjectResult> objects;    ///< Scored ground truth.
+  double loss = 0;
+  double load_s = 0, forward_s = 0, pose_s = 0;
+};
+
+struct EvaluationResult {
+  std::vector<SampleResult> samples;
+  std::vector<eval::InstanceErrors> instances;
+  eval::MetricSummary summary;
+  double mean_loss = 0;
+  int64_t skipped = 0;  ///< Unusable samples (too few points, unreadable files).
+  double mean_forward_s = 0, mean_pose_s = 0, mean_load_s = 0;
+  double mean_pose_s_per_object = 0;
+};
+
+/// Called for every evaluated sample (overlays, result files).
+using SampleCallback =
+    std::function<void(const data::LoadedSample&, const models::ModelOutput&, const SampleResult&)>;
+
+struct EvaluateOptions {
+  EvalConfig config;
+  losses::LossOptions loss;
+  torch::Device device = torch::kCPU;
+  int workers = 2;
+  bool progress = true;
+  std::string label = "eval";
+};
+
+/// Evaluates `model` (switched to eval mode, no gradients) on every sample of `dataset` (epoch 0,
+/// in order; at most config.max_samples when >= 0). Ground-truth objects with at least
+/// config.min_object_points labelled points are scored; each is matched to the estimate of its
+/// class (multi-instance: the unused one of lowest ADD-S). Throws when no sample is usable.
+EvaluationResult Evaluate(models::PoseNet& model,
+                          std::shared_ptr<const data::MultiViewDataset> dataset,
+                          const EvaluateOptions& options,
+                          const SampleCallback& callback = nullptr);
+
+}  // namespace symfm6d::engine

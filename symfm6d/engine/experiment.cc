@@ -1,0 +1,407 @@
+#include "symfm6d/engine/experiment.h"
+
+#include "symfm6d/core/check.h"
+#include "symfm6d/core/text.h"
+
+#include <yaml-cpp/yaml.h>
+
+#include <algorithm>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <map>
+#include <sstream>
+
+namespace symfm6d::engine {
+namespace {
+
+using Setter = std::function<void(const YAML::Node&, ExperimentConfig&)>;
+
+template <typename T>
+T As(const YAML::Node& node, const std::string& key, const std::string& source) {
+  try {
+    return node.as<T>();
+  } catch (const YAML::Exception& e) {
+    SYMFM6D_THROW(source, ": key '", key, "' has the wrong type or value (", e.msg, ")");
+  }
+}
+
+std::string ReadText(const std::string& path, const char* what) {
+  std::ifstream file(path);
+  SYMFM6D_CHECK(file.good(), "cannot read ", what, " '", path, "'");
+  std::stringstream text;
+  text << file.rdbuf();
+  return text.str();
+}
+
+TrainerOptions::Schedule ParseSchedule(const std::string& name, const std::string& source) {
+  if (name == "constant") return TrainerOptions::Schedule::kConstant;
+  if (name == "cyclic") return TrainerOptions::Schedule::kCyclic;
+  if (name == "plateau") return TrainerOptions::Schedule::kPlateau;
+  SYMFM6D_THROW(source, ": train.schedule must be constant, cyclic or plateau, got '", name, "'");
+}
+
+const char* ScheduleName(TrainerOptions::Schedule s) {
+  switch (s) {
+    case TrainerOptions::Schedule::kConstant:
+      return "constant";
+    case TrainerOptions::Schedule::kCyclic:
+      return "cyclic";
+    case TrainerOptions::Schedule::kPlateau:
+      return "plateau";
+  }
+  return "?";
+}
+
+// The table of keys: dotted name → setter. `source` and `base_dir` travel in a context.
+struct Context {
+  std::string source;
+  std::string base_dir;
+};
+
+std::map<std::string, std::function<void(const YAML::Node&, ExperimentConfig&, const Context&)>>
+KeyTable() {
+  using C = ExperimentConfig;
+  using N = YAML::Node;
+  using X = Context;
+#define SYMFM6D_KEY(name, type, field)                                                \
+  {                                                                                   \
+    name, [](const N& v, C& c, const X& x) { c.field = As<type>(v, name, x.source); } \
+  }
+  return {
+      {"model",
+       [](const N& v, C& c, const X& x) {
+         if (v.IsScalar()) {
+           std::filesystem::path path = v.as<std::string>();
+           // Relative paths are relative to the file that names them.
+           if (path.is_relative() && !x.base_dir.empty())
+             path = std::filesystem::path(x.base_dir) / path;
+           c.model = models::LoadModelConfig(path.string());
+         } else {
+           SYMFM6D_CHECK(v.IsMap(), x.source,
+                         ": key 'model' must be a model config path or a mapping");
+           YAML::Emitter out;
+           out << v;
+           c.model = models::ParseModelConfig(out.c_str(), x.source + " (model)");
+         }
+       }},
+      SYMFM6D_KEY("data.dataset", std::string, data.dataset),
+      SYMFM6D_KEY("data.train_split", std::string, data.train_split),
+      SYMFM6D_KEY("data.val_split", std::string, data.val_split),
+      SYMFM6D_KEY("data.test_split", std::string, data.test_split),
+      SYMFM6D_KEY("data.num_views", int, data.num_views),
+      SYMFM6D_KEY("data.max_train_scenes", int, data.max_train_scenes),
+      SYMFM6D_KEY("data.max_val_scenes", int, data.max_val_scenes),
+      SYMFM6D_KEY("data.workers", int, data.workers),
+      SYMFM6D_KEY("data.groups_file", std::string, data.groups_file),
+      SYMFM6D_KEY("data.augment", bool, data.augment),
+      SYMFM6D_KEY("data.color_jitter", bool, data.augmentation.color_jitter),
+      SYMFM6D_KEY("data.rgb_noise", bool, data.augmentation.rgb_noise),
+      SYMFM6D_KEY("data.depth_noise_sigma_per_m2", double, data.augmentation.depth_sigma_per_m2),
+      SYMFM6D_KEY("data.camera_noise_rotation_deg", double, data.camera_noise.rotation_deg),
+      SYMFM6D_KEY("data.camera_noise_translation_m", double, data.camera_noise.translation_m),
+      SYMFM6D_KEY("data.min_visib_fract", double, data.min_visib_fract),
+      SYMFM6D_KEY("data.points_per_view", int, data.sample.sampling.points_per_view),
+      SYMFM6D_KEY("data.min_points", int, data.sample.sampling.min_points),
+      SYMFM6D_KEY("data.fill_depth", bool, data.sample.fill_depth),
+      SYMFM6D_KEY("data.num_hypotheses", int, data.sample.num_hypotheses),
+      SYMFM6D_KEY("data.continuous_steps", int, data.objects.continuous_steps),
+      SYMFM6D_KEY("data.num_keypoints", int, data.objects.num_keypoints),
+      SYMFM6D_KEY("train.epochs", int, train.epochs),
+      SYMFM6D_KEY("train.batch_size", int, train.batch_size),
+      SYMFM6D_KEY("train.lr", double, train.lr),
+      {"train.schedule",
+       [](const N& v, C& c, const X& x) {
+         c.train.schedule = ParseSchedule(As<std::string>(v, "train.schedule", x.source), x.source);
+       }},
+      SYMFM6D_KEY("train.cyclic_max_lr", double, train.cyclic_max_lr),
+      SYMFM6D_KEY("train.cyclic_step_size", int64_t, train.cyclic_step_size),
+      SYMFM6D_KEY("train.plateau_factor", double, train.plateau_factor),
+      SYMFM6D_KEY("train.plateau_patience", int, train.plateau_patience),
+      SYMFM6D_KEY("train.clip_grad_norm", double, train.clip_grad_norm),
+      SYMFM6D_KEY("train.max_steps", int64_t, train.max_steps),
+      SYMFM6D_KEY("train.init_checkpoint", std::string, init_checkpoint),
+      SYMFM6D_KEY("train.threads", int, threads),
+      SYMFM6D_KEY("loss.seg_weight", double, train.loss.seg_weight),
+      SYMFM6D_KEY("loss.kp_weight", double, train.loss.kp_weight),
+      SYMFM6D_KEY("loss.ctr_weight", double, train.loss.ctr_weight),
+      SYMFM6D_KEY("loss.focal_gamma", double, train.loss.focal_gamma),
+      SYMFM6D_KEY("loss.symmetry_aware", bool, train.loss.symmetry_aware),
+      SYMFM6D_KEY("eval.bandwidth_m", double, eval.pose.mean_shift.bandwidth),
+      SYMFM6D_KEY("eval.centre_filter", bool, eval.pose.centre_filter),
+      SYMFM6D_KEY("eval.centre_filter_factor", double, eval.pose.centre_filter_factor),
+      SYMFM6D_KEY("eval.min_points", int, eval.pose.min_points),
+      SYMFM6D_KEY("eval.multi_instance", bool, eval.pose.multi_instance),
+      SYMFM6D_KEY("eval.min_object_points", int, eval.min_object_points),
+      SYMFM6D_KEY("eval.max_threshold_m", double, eval.max_threshold_m),
+      SYMFM6D_KEY("eval.accuracy_threshold_m", double, eval.accuracy_threshold_m),
+      SYMFM6D_KEY("eval.max_samples", int, eval.max_samples),
+      SYMFM6D_KEY("eval.overlays", int, eval.overlays),
+  };
+#undef SYMFM6D_KEY
+}
+
+YAML::Node ModelNode(const models::ModelConfig& model) {
+  const models::ModelOptions& m = model.options;
+  YAML::Node node;
+  node["model"] = model.model;
+  node["n_classes"] = m.n_classes();
+  node["n_keypoints"] = m.n_keypoints();
+  node["resnet_depth"] = m.resnet_depth();
+  node["randla_widths"] = m.randla_widths();
+  node["point_features"] = m.point_features();
+  node["knn"] = m.knn();
+  node["head_width"] = m.head_width();
+  node["psp_dropout"] = m.psp_dropout();
+  node["up_dropout"] = m.up_dropout();
+  return node;
+}
+
+void SetKey(const std::string& key,
+            const YAML::Node& value,
+            const Context& context,
+            ExperimentConfig& config) {
+  static const auto table = KeyTable();
+  if (key.rfind("model.", 0) == 0) {
+    // One key of the model: patch the current model configuration and parse it again.
+    const std::string leaf = key.substr(6);
+    const std::vector<std::string> valid = models::ModelConfigKeys();
+    if (std::find(valid.begin(), valid.end(), leaf) == valid.end()) {
+      SYMFM6D_THROW(context.source, ": unknown key '", key, "' (did you mean '",
+                    core::NearestKey(key, ExperimentConfigKeys()), "'?)");
+    }
+    YAML::Node node = ModelNode(config.model);
+    node[leaf] = value;
+    YAML::Emitter out;
+    out << node;
+    config.model = models::ParseModelConfig(out.c_str(), context.source);
+    return;
+  }
+  const auto it = table.find(key);
+  if (it == table.end()) {
+    SYMFM6D_THROW(context.source, ": unknown key '", key, "' (did you mean '",
+                  core::NearestKey(key, ExperimentConfigKeys()), "'?)");
+  }
+  it->second(value, config, context);
+}
+
+}  // namespace
+
+std::string ArchitectureString(const models::ModelConfig& model) {
+  const models::ModelOptions& m = model.options;
+  std::string widths;
+  for (int64_t w : m.randla_widths()) widths += (widths.empty() ? "" : ",") + std::to_string(w);
+  return model.model + " n_classes=" + std::to_string(m.n_classes()) +
+         " n_keypoints=" + std::to_string(m.n_keypoints()) +
+         " resnet_depth=" + std::to_string(m.resnet_depth()) + " randla_widths=" + widths +
+         " point_features=" + std::to_string(m.point_features()) +
+         " knn=" + std::to_string(m.knn()) + " head_width=" + std::to_string(m.head_width());
+}
+
+std::vector<std::string> ExperimentConfigKeys() {
+  std::vector<std::string> keys;
+  for (const auto& [key, setter] : KeyTable()) keys.push_back(key);
+  for (const std::string& key : models::ModelConfigKeys()) keys.push_back("model." + key);
+  return keys;
+}
+
+void ParseExperimentConfig(const std::string& yaml_text,
+                           const std::string& source,
+                           const std::string& base_dir,
+                           ExperimentConfig& config) {
+  YAML::Node root;
+  try {
+    root = YAML::Load(yaml_text);
+  } catch (const YAML::Exception& e) {
+    SYMFM6D_THROW(source, ": invalid YAML: ", e.what());
+  }
+  config.source.push_back(source);
+  if (root.IsNull()) return;
+  SYMFM6D_CHECK(root.IsMap(), source, ": an experiment configuration must be a YAML mapping");
+  const Context context{source, base_dir};
+  for (const auto& item : root) {
+    const std::string section = item.first.as<std::string>();
+    if (section == "model") {
+      SetKey("model", item.second, context, config);
+      continue;
+    }
+    if (!item.second.IsMap()) {
+      // Either a misplaced key ("lr: ..." at the top) or a section that is not a mapping.
+      SetKey(section, item.second, context, config);
+      SYMFM6D_THROW(source, ": section '", section, "' must be a mapping");
+    }
+    for (const auto& entry : item.second) {
+      SetKey(section + "." + entry.first.as<std::string>(), entry.second, context, config);
+    }
+  }
+}
+
+void ApplyOverrides(const std::vector<std::string>& overrides, ExperimentConfig& config) {
+  for (const std::string& line : overrides) {
+    const size_t eq = line.find('=');
+    SYMFM6D_CHECK(eq != std::string::npos && eq > 0, "--set '", line,
+                  "': expected section.key=value");
+    const std::string key = line.substr(0, eq);
+    YAML::Node value;
+    try {
+      value = YAML::Load(line.substr(eq + 1));
+    } catch (const YAML::Exception& e) {
+      SYMFM6D_THROW("--set '", line, "': invalid YAML value: ", e.what());
+    }
+    SetKey(key, value, Context{"--set " + line, ""}, config);
+    config.source.push_back("--set " + line);
+  }
+}
+
+ExperimentConfig LoadExperimentConfig(const std::string& path,
+                                      const std::vector<std::string>& overrides) {
+  ExperimentConfig config;
+  if (!path.empty()) {
+    ParseExperimentConfig(ReadText(path, "experiment configuration"), path,
+                          std::filesystem::path(path).parent_path().string(), config);
+  }
+  ApplyOverrides(overrides, config);
+  config.Check();
+  return config;
+}
+
+void ExperimentConfig::Check() const {
+  const std::string where = source.empty() ? std::string("config") : source.back();
+  try {
+    SYMFM6D_CHECK(data.num_views >= 1, "data.num_views must be >= 1, got ", data.num_views);
+    SYMFM6D_CHECK(data.workers >= 0, "data.workers must be >= 0, got ", data.workers);
+    SYMFM6D_CHECK(data.min_visib_fract >= 0 && data.min_visib_fract <= 1,
+                  "data.min_visib_fract must be in [0, 1]");
+    SYMFM6D_CHECK(threads >= 0, "train.threads must be >= 0");
+    SYMFM6D_CHECK(eval.min_object_points >= 1, "eval.min_object_points must be >= 1");
+    SYMFM6D_CHECK(eval.max_threshold_m > 0 && eval.accuracy_threshold_m > 0,
+                  "eval thresholds must be > 0");
+    SYMFM6D_CHECK(data.objects.num_keypoints == model.options.n_keypoints(), "data.num_keypoints (",
+                  data.objects.num_keypoints, ") must equal the model's n_keypoints (",
+                  model.options.n_keypoints(), ")");
+    {
+      // The point pyramid keeps 1/sub_sampling per layer; the last layer needs knn points.
+      const preprocess::PyramidOptions& pyramid = data.sample.pyramid;
+      int64_t last = static_cast<int64_t>(data.num_views) * data.sample.sampling.points_per_view;
+      for (int i = 1; i < pyramid.num_layers; ++i) last /= pyramid.sub_sampling;
+      SYMFM6D_CHECK(last >= model.options.knn(),
+                    "data.points_per_view = ", data.sample.sampling.points_per_view, " with ",
+                    data.num_views, " view(s) leaves ", last,
+                    " points in the last RandLA-Net layer, fewer than "
+                    "knn = ",
+                    model.options.knn(), "; use more points per view");
+    }
+    data.sample.Check();
+    data.augmentation.Check();
+    data.camera_noise.Check();
+    data.objects.Check();
+    train.loss.Check();
+    eval.pose.Check();
+    SYMFM6D_CHECK(train.epochs >= 1, "train.epochs must be >= 1");
+    SYMFM6D_CHECK(train.batch_size >= 1, "train.batch_size must be >= 1");
+    SYMFM6D_CHECK(train.lr > 0, "train.lr must be > 0");
+    SYMFM6D_CHECK(train.clip_grad_norm >= 0, "train.clip_grad_norm must be >= 0");
+    SYMFM6D_CHECK(
+        train.schedule != TrainerOptions::Schedule::kCyclic || train.cyclic_max_lr >= train.lr,
+        "train.cyclic_max_lr must be >= train.lr");
+  } catch (const core::Error& e) {
+    SYMFM6D_THROW(where, ": ", e.what());
+  }
+}
+
+data::DatasetOptions ExperimentConfig::DatasetOptionsFor(const std::string& split,
+                                                         bool training,
+                                                         uint64_t seed) const {
+  data::DatasetOptions options;
+  options.dataset_dir = data.dataset;
+  options.split = split;
+  options.num_views = data.num_views;
+  options.random_grouping = training && data.num_views > 1;
+  options.groups_file = training ? "" : data.groups_file;
+  options.max_scenes = training ? data.max_train_scenes : data.max_val_scenes;
+  options.sample = data.sample;
+  options.sample.pyramid.knn = static_cast<int>(model.options.knn());
+  options.sample.fusion.pixels_per_point = static_cast<int>(model.options.knn());
+  options.augment = training && data.augment;
+  options.augmentation = data.augmentation;
+  options.camera_noise = data.camera_noise;
+  options.min_visib_fract = data.min_visib_fract;
+  options.seed = seed;
+  return options;
+}
+
+std::string ExperimentConfig::ToYaml() const {
+  YAML::Emitter out;
+  out << YAML::BeginMap;
+  out << YAML::Key << "model" << YAML::Value << ModelNode(model);
+  auto section = [&](const char* name, auto body) {
+    out << YAML::Key << name << YAML::Value << YAML::BeginMap;
+    body();
+    out << YAML::EndMap;
+  };
+  auto kv = [&](const char* key, const auto& value) {
+    out << YAML::Key << key << YAML::Value << value;
+  };
+  section("data", [&] {
+    kv("dataset", data.dataset);
+    kv("train_split", data.train_split);
+    kv("val_split", data.val_split);
+    kv("test_split", data.test_split);
+    kv("num_views", data.num_views);
+    kv("max_train_scenes", data.max_train_scenes);
+    kv("max_val_scenes", data.max_val_scenes);
+    kv("workers", data.workers);
+    kv("groups_file", data.groups_file);
+    kv("augment", data.augment);
+    kv("color_jitter", data.augmentation.color_jitter);
+    kv("rgb_noise", data.augmentation.rgb_noise);
+    kv("depth_noise_sigma_per_m2", data.augmentation.depth_sigma_per_m2);
+    kv("camera_noise_rotation_deg", data.camera_noise.rotation_deg);
+    kv("camera_noise_translation_m", data.camera_noise.translation_m);
+    kv("min_visib_fract", data.min_visib_fract);
+    kv("points_per_view", data.sample.sampling.points_per_view);
+    kv("min_points", data.sample.sampling.min_points);
+    kv("fill_depth", data.sample.fill_depth);
+    kv("num_hypotheses", data.sample.num_hypotheses);
+    kv("continuous_steps", data.objects.continuous_steps);
+    kv("num_keypoints", data.objects.num_keypoints);
+  });
+  section("train", [&] {
+    kv("epochs", train.epochs);
+    kv("batch_size", train.batch_size);
+    kv("lr", train.lr);
+    kv("schedule", std::string(ScheduleName(train.schedule)));
+    kv("cyclic_max_lr", train.cyclic_max_lr);
+    kv("cyclic_step_size", train.cyclic_step_size);
+    kv("plateau_factor", train.plateau_factor);
+    kv("plateau_patience", train.plateau_patience);
+    kv("clip_grad_norm", train.clip_grad_norm);
+    kv("max_steps", train.max_steps);
+    kv("init_checkpoint", init_checkpoint);
+    kv("threads", threads);
+  });
+  section("loss", [&] {
+    kv("seg_weight", train.loss.seg_weight);
+    kv("kp_weight", train.loss.kp_weight);
+    kv("ctr_weight", train.loss.ctr_weight);
+    kv("focal_gamma", train.loss.focal_gamma);
+    kv("symmetry_aware", train.loss.symmetry_aware);
+  });
+  section("eval", [&] {
+    kv("bandwidth_m", eval.pose.mean_shift.bandwidth);
+    kv("centre_filter", eval.pose.centre_filter);
+    kv("centre_filter_factor", eval.pose.centre_filter_factor);
+    kv("min_points", eval.pose.min_points);
+    kv("multi_instance", eval.pose.multi_instance);
+    kv("min_object_points", eval.min_object_points);
+    kv("max_threshold_m", eval.max_threshold_m);
+    kv("accuracy_threshold_m", eval.accuracy_threshold_m);
+    kv("max_samples", eval.max_samples);
+    kv("overlays", eval.overlays);
+  });
+  out << YAML::EndMap;
+  return std::string("# Resolved experiment configuration (symfm6d::engine::ExperimentConfig)\n") +
+         out.c_str() + "\n";
+}
+
+}  // namespace symfm6d::engine

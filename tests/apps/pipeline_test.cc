@@ -1,0 +1,179 @@
+// The whole pipeline as a user runs it: symfm6d_generate → symfm6d_train (and --resume) →
+// symfm6d_eval (a model, then its own BOP results file) → symfm6d_infer, on a tiny generated
+// dataset with the CPU configuration; and the errors users meet on the way.
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+#include <sys/wait.h>
+
+namespace {
+
+namespace fs = std::filesystem;
+
+struct RunResult {
+  int exit_code = -1;
+  std::string output;
+};
+
+RunResult RunApp(const std::string& app, const std::string& args) {
+  const std::string command = std::string(SYMFM6D_APPS_DIR) + "/" + app + " " + args + " 2>&1";
+  RunResult result;
+  FILE* pipe = popen(command.c_str(), "r");
+  if (pipe == nullptr) return result;
+  char buffer[4096];
+  size_t n = 0;
+  while ((n = fread(buffer, 1, sizeof(buffer), pipe)) > 0) result.output.append(buffer, n);
+  const int status = pclose(pipe);
+  result.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return result;
+}
+
+nlohmann::json ReadJson(const fs::path& path) {
+  std::ifstream file(path);
+  return nlohmann::json::parse(file);
+}
+
+size_t CountLines(const fs::path& path) {
+  std::ifstream file(path);
+  size_t lines = 0;
+  for (std::string line; std::getline(file, line);) lines += !line.empty();
+  return lines;
+}
+
+fs::path FreshDir(const std::string& name) {
+  const fs::path dir = fs::path(testing::TempDir()) / name;
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  return dir;
+}
+
+const std::string kSource = SYMFM6D_SOURCE_DIR;
+// A tiny CPU configuration: 128 points per view, two optimiser steps.
+const std::string kTiny = "--config " + kSource +
+                          "/configs/train/main.yaml --no-progress --set data.points_per_view=512 "
+                          "data.min_points=50 train.threads=1 eval.min_object_points=5 ";
+
+TEST(Pipeline, GenerateTrainResumeEvaluateInfer) {
+  const fs::path root = FreshDir("symfm6d_pipeline");
+  const std::string data = (root / "data").string();
+  const std::string generate = "--config " + kSource +
+                               "/configs/generate/main.yaml --objects 2,13,19 --objects-min 2 "
+                               "--objects-max 3 --threads 1 --out " +
+                               data;
+  ASSERT_EQ(RunApp("symfm6d_generate", generate + " --scenes 2 --split train").exit_code, 0);
+  ASSERT_EQ(RunApp("symfm6d_generate", generate + " --scenes 1 --split val --seed 9").exit_code, 0);
+  ASSERT_EQ(RunApp("symfm6d_generate", generate + " --scenes 1 --split test --seed 7").exit_code,
+            0);
+
+  // Train two steps with validation at the end of the epoch.
+  const std::string run = (root / "run").string();
+  const std::string train = kTiny + "--set data.dataset=" + data + " --run-dir " + run;
+  const RunResult first = RunApp("symfm6d_train", train + " --set train.epochs=1");
+  ASSERT_EQ(first.exit_code, 0) << first.output;
+  for (const char* file : {"config.yaml", "train.log", "metrics.jsonl", "last.pt", "best.pt",
+                           "curves.png", "summary.json", "val_groups.json"}) {
+    EXPECT_TRUE(fs::exists(fs::path(run) / file)) << file << "\n" << first.output;
+  }
+  const nlohmann::json summary = ReadJson(fs::path(run) / "summary.json");
+  EXPECT_EQ(summary["train_samples"].get<int>(), 2);  // 2 scenes of 3 views, groups of 3.
+  EXPECT_EQ(summary["epochs"].size(), 1u);
+  const size_t lines_after_first = CountLines(fs::path(run) / "metrics.jsonl");
+  EXPECT_EQ(lines_after_first, 3u);  // 2 steps and 1 validation.
+
+  // A second run into the same directory without --resume is refused; --resume continues.
+  const RunResult again = RunApp("symfm6d_train", train);
+  EXPECT_EQ(again.exit_code, 1);
+  EXPECT_NE(again.output.find("already holds a run"), std::string::npos) << again.output;
+  const RunResult resumed = RunApp("symfm6d_train", train + " --resume --set train.epochs=2");
+  ASSERT_EQ(resumed.exit_code, 0) << resumed.output;
+  EXPECT_NE(resumed.output.find("resumed"), std::string::npos) << resumed.output;
+  EXPECT_EQ(CountLines(fs::path(run) / "metrics.jsonl"), lines_after_first + 3);
+
+  // Evaluate the model on the test split.
+  const std::string eval_out = (root / "eval").string();
+  const std::string config = "--config " + run + "/config.yaml --no-progress ";
+  const RunResult eval =
+      RunApp("symfm6d_eval", config + "--checkpoint " + run + "/last.pt --out " + eval_out);
+  ASSERT_EQ(eval.exit_code, 0) << eval.output;
+  EXPECT_NE(eval.output.find("All (pooled)"), std::string::npos) << eval.output;
+  for (const char* file : {"metrics.md", "metrics.csv", "metrics.json", "auc.png", "results.csv",
+                           "groups.json", "overlays/000000_000000.png"}) {
+    EXPECT_TRUE(fs::exists(fs::path(eval_out) / file)) << file;
+  }
+  const nlohmann::json metrics = ReadJson(fs::path(eval_out) / "metrics.json");
+  EXPECT_EQ(metrics["run"]["groups"].get<int>(), 1);
+  EXPECT_GE(metrics["run"]["per_group_forward_s"].get<double>(), 0.0);
+
+  // Scoring the results file it wrote gives a table as well (the same objects where the model
+  // found them; objects it missed count as misses in both).
+  const std::string results_out = (root / "results_eval").string();
+  const RunResult scored =
+      RunApp("symfm6d_eval", "--results " + eval_out + "/results.csv --dataset " + data +
+                                 " --out " + results_out + " --min-visib 0");
+  if (CountLines(fs::path(eval_out) / "results.csv") > 1) {
+    ASSERT_EQ(scored.exit_code, 0) << scored.output;
+    EXPECT_TRUE(fs::exists(fs::path(results_out) / "metrics.md"));
+  } else {
+    // An untrained model may detect nothing: then no result names an image, a clear error.
+    EXPECT_EQ(scored.exit_code, 1) << scored.output;
+    EXPECT_NE(scored.output.find("no result refers to an image"), std::string::npos)
+        << scored.output;
+  }
+
+  // Inference on one BOP scene writes poses and an overlay per view.
+  const std::string infer_out = (root / "infer").string();
+  const RunResult infer = RunApp(
+      "symfm6d_infer", config + "--checkpoint " + run + "/last.pt --dataset " + data +
+                           " --split test --scene 0 --images 0,1,2 --ply --out " + infer_out);
+  ASSERT_EQ(infer.exit_code, 0) << infer.output;
+  const nlohmann::json poses = ReadJson(fs::path(infer_out) / "poses.json");
+  EXPECT_EQ(poses["views"].get<int>(), 3);
+  EXPECT_TRUE(poses["objects"].is_array());
+  for (const char* file : {"overlay_0.png", "overlay_1.png", "overlay_2.png", "scene.ply"}) {
+    EXPECT_TRUE(fs::exists(fs::path(infer_out) / file)) << file;
+  }
+
+  // A checkpoint of another architecture: an error that lists the mismatched tensors.
+  const RunResult other =
+      RunApp("symfm6d_eval", config + "--set model.head_width=32 --checkpoint " + run +
+                                 "/last.pt --out " + (root / "other").string());
+  EXPECT_EQ(other.exit_code, 1);
+  EXPECT_NE(other.output.find("last.pt"), std::string::npos) << other.output;
+  EXPECT_NE(other.output.find("head_width=32"), std::string::npos) << other.output;
+  EXPECT_FALSE(fs::exists(root / "other" / "metrics.md"));
+
+  // A truncated checkpoint is refused by name.
+  fs::copy_file(fs::path(run) / "last.pt", root / "cut.pt");
+  fs::resize_file(root / "cut.pt", fs::file_size(root / "cut.pt") / 2);
+  const RunResult cut =
+      RunApp("symfm6d_eval", config + "--checkpoint " + (root / "cut.pt").string() + " --out " +
+                                 (root / "cut").string());
+  EXPECT_EQ(cut.exit_code, 1);
+  EXPECT_NE(cut.output.find("cut.pt"), std::string::npos) << cut.output;
+}
+
+TEST(Pipeline, ConfigTyposNameTheNearestKey) {
+  const fs::path run = FreshDir("symfm6d_typo");
+  const RunResult typo =
+      RunApp("symfm6d_train", kTiny + "--set train.epoch=3 --run-dir " + (run / "r").string());
+  EXPECT_EQ(typo.exit_code, 1);
+  EXPECT_NE(typo.output.find("did you mean 'train.epochs'"), std::string::npos) << typo.output;
+  EXPECT_FALSE(fs::exists(run / "r"));
+}
+
+TEST(Pipeline, AMissingDatasetIsNamed) {
+  const fs::path run = FreshDir("symfm6d_missing");
+  const RunResult missing =
+      RunApp("symfm6d_train", kTiny + "--set data.dataset=" + (run / "nowhere").string() +
+                                  " --run-dir " + (run / "r").string());
+  EXPECT_EQ(missing.exit_code, 1);
+  EXPECT_NE(missing.output.find("nowhere"), std::string::npos) << missing.output;
+  EXPECT_FALSE(fs::exists(run / "r" / "last.pt"));
+}
+
+}  // namespace

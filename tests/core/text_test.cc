@@ -1,0 +1,33 @@
+#include "symfm6d/core/text.h"
+
+#include "symfm6d/core/check.h"
+
+#include <gtest/gtest.h>
+
+namespace symfm6d::core {
+namespace {
+
+TEST(EditDistance, CountsInsertionsDeletionsAndSubstitutions) {
+  EXPECT_EQ(EditDistance("", ""), 0u);
+  EXPECT_EQ(EditDistance("abc", ""), 3u);
+  EXPECT_EQ(EditDistance("kitten", "sitting"), 3u);
+  EXPECT_EQ(EditDistance("epochs", "epoch"), 1u);
+}
+
+TEST(NearestKey, PicksTheClosestValidKey) {
+  const std::vector<std::string> valid = {"train.lr", "train.epochs", "data.num_views"};
+  EXPECT_EQ(NearestKey("train.epoch", valid), "train.epochs");
+  EXPECT_EQ(NearestKey("data.num_view", valid), "data.num_views");
+  EXPECT_EQ(NearestKey("train.rl", valid), "train.lr");
+  EXPECT_THROW(NearestKey("x", {}), Error);
+}
+
+TEST(SplitList, TrimsAndDropsEmptyParts) {
+  EXPECT_EQ(SplitList("1, 2 ,3"), (std::vector<std::string>{"1", "2", "3"}));
+  EXPECT_EQ(SplitList(""), std::vector<std::string>{});
+  EXPECT_EQ(SplitList("a,,b,"), (std::vector<std::string>{"a", "b"}));
+  EXPECT_EQ(SplitList("x=1;y=2", ';'), (std::vector<std::string>{"x=1", "y=2"}));
+}
+
+}  // namespace
+}  // namespace symfm6d::core

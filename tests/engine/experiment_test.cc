@@ -1,0 +1,158 @@
+#include "symfm6d/engine/experiment.h"
+
+#include "symfm6d/core/check.h"
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <sstream>
+
+namespace symfm6d::engine {
+namespace {
+
+std::string ErrorOf(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const core::Error& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(ExperimentConfig, ParsesSectionsAndKeepsAbsentKeys) {
+  ExperimentConfig config;
+  ParseExperimentConfig(
+      "data:\n  num_views: 2\n  points_per_view: 512\ntrain:\n  lr: 0.001\n  schedule: "
+      "cyclic\n  cyclic_max_lr: 0.01\nloss:\n  symmetry_aware: false\n",
+      "test.yaml", "", config);
+  EXPECT_EQ(config.data.num_views, 2);
+  EXPECT_EQ(config.data.sample.sampling.points_per_view, 512);
+  EXPECT_DOUBLE_EQ(config.train.lr, 0.001);
+  EXPECT_EQ(config.train.schedule, TrainerOptions::Schedule::kCyclic);
+  EXPECT_FALSE(config.train.loss.symmetry_aware);
+  EXPECT_EQ(config.data.workers, 2);  // Absent: the default.
+  EXPECT_NO_THROW(config.Check());
+}
+
+TEST(ExperimentConfig, UnknownKeysNameTheNearestValidKey) {
+  ExperimentConfig config;
+  const std::string error =
+      ErrorOf([&] { ParseExperimentConfig("train:\n  epoch: 3\n", "run.yaml", "", config); });
+  EXPECT_NE(error.find("run.yaml"), std::string::npos) << error;
+  EXPECT_NE(error.find("'train.epoch'"), std::string::npos) << error;
+  EXPECT_NE(error.find("did you mean 'train.epochs'"), std::string::npos) << error;
+  const std::string top = ErrorOf([&] { ParseExperimentConfig("lr: 3\n", "a.yaml", "", config); });
+  EXPECT_NE(top.find("unknown key 'lr'"), std::string::npos) << top;
+}
+
+TEST(ExperimentConfig, WrongTypesAndRangesAreErrors) {
+  ExperimentConfig config;
+  const std::string type =
+      ErrorOf([&] { ParseExperimentConfig("train:\n  epochs: many\n", "b.yaml", "", config); });
+  EXPECT_NE(type.find("b.yaml: key 'train.epochs' has the wrong type"), std::string::npos) << type;
+  const std::string schedule =
+      ErrorOf([&] { ParseExperimentConfig("train:\n  schedule: cosine\n", "c.yaml", "", config); });
+  EXPECT_NE(schedule.find("constant, cyclic or plateau"), std::string::npos) << schedule;
+  ExperimentConfig range;
+  ApplyOverrides({"data.num_views=0"}, range);
+  const std::string check = ErrorOf([&] { range.Check(); });
+  EXPECT_NE(check.find("data.num_views must be >= 1"), std::string::npos) << check;
+  EXPECT_NE(check.find("--set data.num_views=0"), std::string::npos) << check;
+  ExperimentConfig keypoints;
+  ApplyOverrides({"data.num_keypoints=9"}, keypoints);
+  EXPECT_NE(ErrorOf([&] { keypoints.Check(); }).find("n_keypoints"), std::string::npos);
+}
+
+TEST(ExperimentConfig, OverridesParseValuesAsYaml) {
+  ExperimentConfig config;
+  ApplyOverrides({"train.epochs=7", "data.dataset=/tmp/x", "loss.symmetry_aware=false",
+                  "model={resnet_depth: 18, randla_widths: [16, 32, 64, 128]}"},
+                 config);
+  EXPECT_EQ(config.train.epochs, 7);
+  EXPECT_EQ(config.data.dataset, "/tmp/x");
+  EXPECT_FALSE(config.train.loss.symmetry_aware);
+  EXPECT_EQ(config.model.options.resnet_depth(), 18);
+  EXPECT_EQ(config.model.options.randla_widths()[0], 16);
+  ApplyOverrides({"model.head_width=48"}, config);
+  EXPECT_EQ(config.model.options.head_width(), 48);
+  EXPECT_EQ(config.model.options.resnet_depth(), 18);  // The rest of the model is kept.
+  EXPECT_NE(ErrorOf([&] {
+              ApplyOverrides({"model.head_widht=4"}, config);
+            }).find("did you mean 'model.head_width'"),
+            std::string::npos);
+  EXPECT_NE(ErrorOf([&] { ApplyOverrides({"train.epochs"}, config); }).find("section.key=value"),
+            std::string::npos);
+  EXPECT_NE(ErrorOf([&] { ApplyOverrides({"train.lrr=1"}, config); }).find("train.lr"),
+            std::string::npos);
+}
+
+TEST(ExperimentConfig, ModelPathsAreRelativeToTheConfigFile) {
+  const std::filesystem::path dir = std::filesystem::path(::testing::TempDir()) / "experiment_cfg";
+  std::filesystem::create_directories(dir / "model");
+  std::ofstream(dir / "model" / "m.yaml") << "resnet_depth: 18\nhead_width: 32\n";
+  std::ofstream(dir / "run.yaml") << "model: model/m.yaml\ntrain:\n  epochs: 2\n";
+  const ExperimentConfig config = LoadExperimentConfig((dir / "run.yaml").string());
+  EXPECT_EQ(config.model.options.head_width(), 32);
+  EXPECT_EQ(config.train.epochs, 2);
+  const std::string missing = ErrorOf([&] { LoadExperimentConfig((dir / "none.yaml").string()); });
+  EXPECT_NE(missing.find("none.yaml"), std::string::npos) << missing;
+}
+
+TEST(ExperimentConfig, ResolvedYamlRoundTrips) {
+  ExperimentConfig config;
+  ApplyOverrides({"train.epochs=5", "data.num_views=2", "eval.multi_instance=true",
+                  "model={resnet_depth: 18}", "train.schedule=plateau"},
+                 config);
+  const std::string yaml = config.ToYaml();
+  ExperimentConfig again;
+  ParseExperimentConfig(yaml, "resolved", "", again);
+  EXPECT_EQ(again.ToYaml(), yaml);
+  EXPECT_EQ(again.train.epochs, 5);
+  EXPECT_TRUE(again.eval.pose.multi_instance);
+  EXPECT_EQ(ArchitectureString(again.model), ArchitectureString(config.model));
+}
+
+TEST(ExperimentConfig, TheShippedConfigsLoad) {
+  for (const char* name : {"default.yaml", "main.yaml"}) {
+    const std::string path = std::string(SYMFM6D_SOURCE_DIR) + "/configs/train/" + name;
+    EXPECT_NO_THROW(LoadExperimentConfig(path)) << path;
+  }
+}
+
+TEST(ExperimentConfig, EveryKeyHasADocumentedDefault) {
+  // configs/train/default.yaml documents every key: parse it and compare the key lists.
+  // Model keys are documented in configs/model/*.yaml.
+  auto read = [](const std::string& path) {
+    std::ifstream file(std::string(SYMFM6D_SOURCE_DIR) + path);
+    std::stringstream text;
+    text << file.rdbuf();
+    return text.str();
+  };
+  const std::string train = read("/configs/train/default.yaml");
+  const std::string model = read("/configs/model/cpu_small.yaml");
+  for (const std::string& key : ExperimentConfigKeys()) {
+    const std::string leaf = key.substr(key.find('.') + 1);
+    const std::string& text = key.rfind("model.", 0) == 0 ? model : train;
+    EXPECT_NE(text.find(leaf + ":"), std::string::npos) << key << " is not documented";
+  }
+}
+
+TEST(ExperimentConfig, DatasetOptionsFollowTheRole) {
+  ExperimentConfig config;
+  ApplyOverrides({"data.dataset=/d", "data.max_train_scenes=3", "data.max_val_scenes=1"}, config);
+  const data::DatasetOptions train = config.DatasetOptionsFor("train", true, 5);
+  const data::DatasetOptions val = config.DatasetOptionsFor("val", false, 5);
+  EXPECT_TRUE(train.random_grouping);
+  EXPECT_TRUE(train.augment);
+  EXPECT_FALSE(val.random_grouping);
+  EXPECT_FALSE(val.augment);
+  EXPECT_EQ(train.max_scenes, 3);
+  EXPECT_EQ(val.max_scenes, 1);
+  EXPECT_EQ(val.split, "val");
+  EXPECT_EQ(train.seed, 5u);
+}
+
+}  // namespace
+}  // namespace symfm6d::engine
