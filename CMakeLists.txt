@@ -15,6 +15,7 @@ option(SYMFM6D_BUILD_APPS "Build the command-line apps" ON)
 option(SYMFM6D_WERROR "Treat warnings as errors" OFF)
 option(SYMFM6D_USE_CCACHE "Use ccache when it is installed" ON)
 option(SYMFM6D_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(SYMFM6D_BUILD_FUZZERS "Build the libFuzzer targets in fuzz/ (clang only)" OFF)
 
 if(SYMFM6D_USE_CCACHE)
   find_program(CCACHE_PROGRAM ccache)
@@ -36,8 +37,26 @@ if(SYMFM6D_WERROR)
   list(APPEND SYMFM6D_WARNING_FLAGS -Werror)
 endif()
 if(SYMFM6D_SANITIZE)
-  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer)
-  add_link_options(-fsanitize=address,undefined)
+  # Applies to every target defined below (all of them: the layers, apps, tests and fuzzers).
+  # UB is fatal so that ctest sees it as a failure rather than a line in the log.
+  # float-cast-overflow is not part of GCC's `undefined` group (clang's has it).
+  set(SYMFM6D_SANITIZE_FLAGS -fsanitize=address,undefined,float-cast-overflow
+                             -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_compile_options(${SYMFM6D_SANITIZE_FLAGS})
+  add_link_options(${SYMFM6D_SANITIZE_FLAGS})
+endif()
+set(SYMFM6D_FUZZ OFF)
+if(SYMFM6D_BUILD_FUZZERS)
+  if(CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    # Coverage instrumentation and sanitizers for the library code the fuzzers reach; the fuzz
+    # targets themselves link libFuzzer's main (fuzz/CMakeLists.txt).
+    set(SYMFM6D_FUZZ ON)
+    add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer
+                        -fno-sanitize-recover=undefined)
+    add_link_options(-fsanitize=address,undefined)
+  else()
+    message(WARNING "symfm6d: SYMFM6D_BUILD_FUZZERS needs clang (libFuzzer); fuzzers not built")
+  endif()
 endif()
 
 # symfm6d_add_library(NAME SOURCES ... DEPS ... [TORCH])
@@ -72,6 +91,10 @@ add_subdirectory(symfm6d)
 
 if(SYMFM6D_BUILD_APPS)
   add_subdirectory(apps)
+endif()
+
+if(SYMFM6D_FUZZ)
+  add_subdirectory(fuzz)
 endif()
 
 if(SYMFM6D_BUILD_TESTS)

@@ -8,9 +8,11 @@
 
 #include <algorithm>
 #include <cctype>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 
 namespace symfm6d::io {
 namespace {
@@ -63,7 +65,11 @@ int Integer(const json& value, const std::string& key, const Where& where) {
       value.is_number_integer() ||
           (value.is_number_float() && value.get<double>() == std::floor(value.get<double>())),
       where(key), ": expected an integer, got ", value.dump());
-  return static_cast<int>(value.get<double>());
+  const double x = value.get<double>();
+  // Checked before the cast: converting a double outside int's range is undefined behaviour.
+  SYMFM6D_CHECK(std::abs(x) <= std::numeric_limits<int>::max(), where(key), ": integer ",
+                value.dump(), " is out of range");
+  return static_cast<int>(x);
 }
 
 std::vector<double> Numbers(const json& object,
@@ -107,7 +113,8 @@ Eigen::Vector4i Box(const json& object, const std::string& key, const Where& whe
   const std::vector<double> v = Numbers(object, key, 4, where);
   Eigen::Vector4i box;
   for (int i = 0; i < 4; ++i) {
-    SYMFM6D_CHECK(v[i] == std::floor(v[i]), where(key), ": expected integers");
+    SYMFM6D_CHECK(v[i] == std::floor(v[i]) && std::abs(v[i]) <= std::numeric_limits<int>::max(),
+                  where(key), ": expected integers in the range of int");
     box[i] = static_cast<int>(v[i]);
   }
   return box;

@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -39,9 +40,55 @@ void CheckComplete(const std::vector<unsigned char>& bytes, const std::string& p
   }
 }
 
+// More pixels than any camera image (8192 x 8192). A corrupt header can declare up to 2^31 x 2^31;
+// OpenCV would allocate what OpenCV's own limit (2^30 pixels, 3 GiB for RGB) lets through.
+constexpr uint64_t kMaxImagePixels = uint64_t{1} << 26;
+
+uint32_t BigEndian(const std::vector<unsigned char>& b, size_t at, int bytes) {
+  uint32_t value = 0;
+  for (int i = 0; i < bytes; ++i) value = value << 8 | b[at + i];
+  return value;
+}
+
+// The width × height a PNG (IHDR) or baseline / progressive JPEG (SOFn) header declares;
+// 0 when the format is another one or the header cannot be found.
+uint64_t DeclaredPixels(const std::vector<unsigned char>& b) {
+  if (IsPng(b)) {
+    if (b.size() < 24) return 0;
+    return uint64_t{BigEndian(b, 16, 4)} * BigEndian(b, 20, 4);
+  }
+  if (!IsJpeg(b)) return 0;
+  size_t i = 2;
+  while (i + 4 <= b.size()) {
+    if (b[i] != 0xFF) return 0;
+    const unsigned char marker = b[i + 1];
+    if (marker == 0xFF) {  // Fill byte.
+      ++i;
+      continue;
+    }
+    if (marker == 0x01 || (marker >= 0xD0 && marker <= 0xD8)) {  // No length field.
+      i += 2;
+      continue;
+    }
+    if (marker == 0xDA || marker == 0xD9) return 0;  // Scan data or end without a frame header.
+    const size_t length = BigEndian(b, i + 2, 2);
+    const bool frame =
+        marker >= 0xC0 && marker <= 0xCF && marker != 0xC4 && marker != 0xC8 && marker != 0xCC;
+    if (frame) {
+      if (i + 9 > b.size()) return 0;
+      return uint64_t{BigEndian(b, i + 5, 2)} * BigEndian(b, i + 7, 2);
+    }
+    i += 2 + length;
+  }
+  return 0;
+}
+
 cv::Mat Decode(const std::string& path, int flags) {
   const std::vector<unsigned char> bytes = ReadFileBytes(path);
   CheckComplete(bytes, path);
+  const uint64_t pixels = DeclaredPixels(bytes);
+  SYMFM6D_CHECK(pixels <= kMaxImagePixels, "image '", path, "': its header declares ", pixels,
+                " pixels, more than the ", kMaxImagePixels, " accepted (corrupt file?)");
   cv::Mat image;
   try {
     image = cv::imdecode(bytes, flags);

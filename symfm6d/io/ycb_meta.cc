@@ -4,10 +4,12 @@
 
 #include <matio.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <iterator>
 #include <memory>
 #include <mutex>
@@ -52,17 +54,41 @@ struct NumericArray {
   }
 };
 
+// Converts the first `count` elements; throws when the variable holds fewer (a file whose
+// header declares more elements than its data has) or elements of another size.
 template <typename T>
-void Convert(const matvar_t& var, size_t count, std::vector<double>* values) {
+void Convert(const matvar_t& var,
+             size_t count,
+             const std::string& path,
+             const char* field,
+             std::vector<double>* values) {
+  if (count == 0) return;
+  SYMFM6D_CHECK(var.data_size == static_cast<int>(sizeof(T)) && var.nbytes / sizeof(T) >= count,
+                "meta file '", path, "': field '", field,
+                "' holds fewer values than its shape (truncated file?)");
   const T* data = static_cast<const T*>(var.data);
   values->resize(count);
   for (size_t i = 0; i < count; ++i) (*values)[i] = static_cast<double>(data[i]);
 }
 
+// More values than any field of a meta file holds (poses: 12 per object).
+constexpr size_t kMaxFieldValues = size_t{1} << 22;
+
 std::optional<NumericArray> ReadNumeric(mat_t* mat,
                                         const std::string& path,
                                         const char* field,
                                         bool required) {
+  // The header first: a corrupt (or compressed, bomb-like) file can declare a shape whose data
+  // matio would allocate before reading; the fields of a meta file hold a few hundred values.
+  if (VarPtr info{Mat_VarReadInfo(mat, field)}) {
+    size_t count = 1;
+    for (int i = 0; i < info->rank && info->dims != nullptr; ++i) {
+      const size_t d = info->dims[i];
+      SYMFM6D_CHECK(d == 0 || count <= kMaxFieldValues / d, "meta file '", path, "': field '",
+                    field, "' declares more than ", kMaxFieldValues, " values (corrupt file?)");
+      count *= d;
+    }
+  }
   VarPtr var(Mat_VarRead(mat, field));
   if (var == nullptr) {
     SYMFM6D_CHECK(!required, "meta file '", path, "': required field '", field,
@@ -74,49 +100,48 @@ std::optional<NumericArray> ReadNumeric(mat_t* mat,
   size_t count = 1;
   for (int i = 0; i < var->rank; ++i) {
     array.dims.push_back(var->dims[i]);
+    SYMFM6D_CHECK(var->dims[i] == 0 || count <= kMaxFieldValues / var->dims[i], "meta file '", path,
+                  "': field '", field, "' declares more than ", kMaxFieldValues,
+                  " values (corrupt file?)");
     count *= var->dims[i];
   }
   SYMFM6D_CHECK(count == 0 || var->data != nullptr, "meta file '", path, "': field '", field,
                 "' has no data (truncated file?)");
   switch (var->class_type) {
     case MAT_C_DOUBLE:
-      Convert<double>(*var, count, &array.values);
+      Convert<double>(*var, count, path, field, &array.values);
       break;
     case MAT_C_SINGLE:
-      Convert<float>(*var, count, &array.values);
+      Convert<float>(*var, count, path, field, &array.values);
       break;
     case MAT_C_INT8:
-      Convert<int8_t>(*var, count, &array.values);
+      Convert<int8_t>(*var, count, path, field, &array.values);
       break;
     case MAT_C_UINT8:
-      Convert<uint8_t>(*var, count, &array.values);
+      Convert<uint8_t>(*var, count, path, field, &array.values);
       break;
     case MAT_C_INT16:
-      Convert<int16_t>(*var, count, &array.values);
+      Convert<int16_t>(*var, count, path, field, &array.values);
       break;
     case MAT_C_UINT16:
-      Convert<uint16_t>(*var, count, &array.values);
+      Convert<uint16_t>(*var, count, path, field, &array.values);
       break;
     case MAT_C_INT32:
-      Convert<int32_t>(*var, count, &array.values);
+      Convert<int32_t>(*var, count, path, field, &array.values);
       break;
     case MAT_C_UINT32:
-      Convert<uint32_t>(*var, count, &array.values);
+      Convert<uint32_t>(*var, count, path, field, &array.values);
       break;
     case MAT_C_INT64:
-      Convert<int64_t>(*var, count, &array.values);
+      Convert<int64_t>(*var, count, path, field, &array.values);
       break;
     case MAT_C_UINT64:
-      Convert<uint64_t>(*var, count, &array.values);
+      Convert<uint64_t>(*var, count, path, field, &array.values);
       break;
     default:
       SYMFM6D_THROW("meta file '", path, "': field '", field,
                     "' is not a numeric array (MATLAB class id ", static_cast<int>(var->class_type),
                     ")");
-  }
-  if (var->data_size > 0 && count > 0) {
-    SYMFM6D_CHECK(var->nbytes >= count * static_cast<size_t>(var->data_size), "meta file '", path,
-                  "': field '", field, "' holds fewer values than its shape (truncated file?)");
   }
   for (double value : array.values) {
     SYMFM6D_CHECK(std::isfinite(value), "meta file '", path, "': field '", field,
@@ -219,10 +244,17 @@ void CheckMat5Complete(const std::string& path) {
   SYMFM6D_CHECK(stream.good(), "meta file '", path, "' cannot be opened for reading");
   std::vector<unsigned char> bytes((std::istreambuf_iterator<char>(stream)),
                                    std::istreambuf_iterator<char>());
-  if (bytes.size() < 128) return;  // matio reports it.
+  // Without the 128-byte header matio falls back to MAT v4, whose header fields it trusts:
+  // a few bytes of garbage became a multi-GiB allocation. YCB-Video writes MAT v5.
+  SYMFM6D_CHECK(bytes.size() >= 128, "meta file '", path,
+                "' cannot be opened as a MAT file (shorter than the 128-byte MAT v5 header: "
+                "truncated or not a .mat)");
   const unsigned char* header = bytes.data();
   const bool little = header[126] == 'I' && header[127] == 'M';
   const bool big = header[126] == 'M' && header[127] == 'I';
+  SYMFM6D_CHECK(little || big, "meta file '", path,
+                "' cannot be opened as a MAT file (no MAT v5 / v7.3 header; corrupt, or MAT v4, "
+                "which is not supported)");
   const uint16_t version = little ? static_cast<uint16_t>(header[124] | header[125] << 8)
                                   : static_cast<uint16_t>(header[124] << 8 | header[125]);
   if ((!little && !big) || version != 0x0100) return;  // Not v5 (v7.3 is 0x0200).
@@ -232,6 +264,32 @@ void CheckMat5Complete(const std::string& path) {
                      uint32_t(b[3]) << 24)
                   : (uint32_t(b[3]) | uint32_t(b[2]) << 8 | uint32_t(b[1]) << 16 |
                      uint32_t(b[0]) << 24);
+  };
+  // The sub-elements of an uncompressed array (flags, dimensions, name, data; nested arrays of
+  // cells and structs) must lie inside it: matio allocates what a tag declares before reading,
+  // so one corrupt size would be a multi-GiB allocation. Compressed arrays are inflated by
+  // matio, which stops at the end of the inflated data.
+  std::function<void(size_t, uint64_t, int, int)> check_array = [&](size_t begin, uint64_t end,
+                                                                    int element, int depth) {
+    SYMFM6D_CHECK(depth < 16, "meta file '", path, "': corrupt MAT file (element ", element,
+                  " nests arrays too deeply)");
+    size_t at = begin;
+    while (at + 8 <= end) {
+      const uint32_t tag = u32(at);
+      if (tag >> 16 != 0) {  // Small data element: type, size <= 4 and data in 8 bytes.
+        SYMFM6D_CHECK((tag >> 16) <= 4, "meta file '", path, "': corrupt MAT file (element ",
+                      element, " at byte ", at, " has a small data element of ", tag >> 16,
+                      " bytes)");
+        at += 8;
+        continue;
+      }
+      const uint64_t size = u32(at + 4);
+      SYMFM6D_CHECK(at + 8 + size <= end, "meta file '", path, "': corrupt MAT file (element ",
+                    element, ": the part at byte ", at, " declares ", size,
+                    " bytes, more than the element holds)");
+      if (tag == 14) check_array(at + 8, at + 8 + size, element, depth + 1);
+      at = static_cast<size_t>(std::min<uint64_t>(end, (at + 8 + size + 7) / 8 * 8));
+    }
   };
   size_t offset = 128;
   int element = 0;
@@ -243,6 +301,7 @@ void CheckMat5Complete(const std::string& path) {
     const uint64_t end = offset + 8 + count;
     SYMFM6D_CHECK(end <= bytes.size(), "meta file '", path, "': truncated MAT file (element ",
                   element, " needs ", end, " bytes, the file has ", bytes.size(), ")");
+    if (type == 14) check_array(offset + 8, end, element, 0);
     offset = static_cast<size_t>(type == 14 ? (end + 7) / 8 * 8 : end);
     ++element;
   }
@@ -257,10 +316,10 @@ YcbMeta ReadYcbMeta(const std::string& path) {
   std::error_code error;
   SYMFM6D_CHECK(std::filesystem::is_regular_file(path, error), "meta file '", path,
                 "' does not exist");
+  CheckMat5Complete(path);
   MatPtr mat(Mat_Open(path.c_str(), MAT_ACC_RDONLY));
   SYMFM6D_CHECK(mat != nullptr, "meta file '", path,
                 "' cannot be opened as a MAT file (corrupt, truncated or not a .mat)");
-  CheckMat5Complete(path);
   YcbMeta meta;
 
   const NumericArray factor = *ReadNumeric(mat.get(), path, "factor_depth", true);

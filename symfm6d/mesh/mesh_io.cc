@@ -58,40 +58,73 @@ int PlyTypeSize(const std::string& type) {
 
 PlyHeader ParsePlyHeader(const std::string& content, const std::string& path) {
   PlyHeader header;
-  const size_t end = content.find("end_header");
   SYMFM6D_CHECK(content.rfind("ply", 0) == 0, path, ": not a PLY file (no 'ply' magic)");
+  // end_header on a line of its own. assimp's PLY loader can loop forever on a header it does
+  // not understand, so every header line is checked here.
+  size_t end = content.find("\nend_header");
+  while (end != std::string::npos) {
+    const size_t after = end + 11;
+    if (after == content.size() || content[after] == '\n' || content[after] == '\r') break;
+    end = content.find("\nend_header", after);
+  }
   SYMFM6D_CHECK(end != std::string::npos, path, ": truncated PLY header (no end_header)");
+  ++end;
   header.data_offset = content.find('\n', end);
   header.data_offset =
       header.data_offset == std::string::npos ? content.size() : header.data_offset + 1;
   std::istringstream lines(content.substr(0, end));
   std::string line, current;
+  bool first = true;
   while (std::getline(lines, line)) {
     std::istringstream words(line);
     std::string keyword;
     words >> keyword;
+    if (first) {
+      SYMFM6D_CHECK(keyword == "ply", path, ": not a PLY file (no 'ply' magic)");
+      first = false;
+      continue;
+    }
+    SYMFM6D_CHECK(keyword == "format" || keyword == "element" || keyword == "property" ||
+                      keyword == "comment" || keyword == "obj_info" || keyword.empty(),
+                  path, ": PLY header line '", line,
+                  "' is not format, element, property or "
+                  "comment");
     if (keyword == "format") {
       std::string format;
       words >> format;
+      SYMFM6D_CHECK(
+          format == "ascii" || format == "binary_little_endian" || format == "binary_big_endian",
+          path, ": PLY format '", format, "' is not ascii or binary");
       header.ascii = format == "ascii";
     } else if (keyword == "element") {
-      long long count = 0;
+      long long count = -1;
       words >> current >> count;
+      SYMFM6D_CHECK(!current.empty() && count >= 0, path, ": PLY header line '", line,
+                    "' is not 'element NAME COUNT'");
       if (current == "vertex") header.num_vertices = count;
       if (current == "face") header.num_faces = count;
     } else if (keyword == "property") {
+      // Unknown types are rejected here: assimp's binary PLY loader loops forever on them.
+      auto check_type = [&](const std::string& name) {
+        SYMFM6D_CHECK(PlyTypeSize(name) > 0, path, ": PLY property type '", name, "' in line '",
+                      line, "' is not a PLY type");
+      };
       std::string type;
       words >> type;
       if (type == "list") {
         std::string count_type, index_type;
         words >> count_type >> index_type;
+        check_type(count_type);
+        check_type(index_type);
         if (current == "face") {
           header.min_face_bytes += PlyTypeSize(count_type) + 3 * PlyTypeSize(index_type);
         }
       } else if (current == "vertex") {
+        check_type(type);
         header.vertex_bytes += PlyTypeSize(type);
-      } else if (current == "face") {
-        header.min_face_bytes += PlyTypeSize(type);
+      } else {
+        check_type(type);
+        if (current == "face") header.min_face_bytes += PlyTypeSize(type);
       }
     }
   }
@@ -110,13 +143,19 @@ void CheckPlyComplete(const std::string& path) {
     while (std::getline(data, line)) {
       if (line.find_first_not_of(" \t\r") != std::string::npos) ++data_lines;
     }
-    SYMFM6D_CHECK(data_lines >= header.num_vertices + header.num_faces, path,
-                  ": truncated PLY: the header declares ", header.num_vertices, " vertices and ",
-                  header.num_faces, " faces but the file has only ", data_lines, " data lines");
+    SYMFM6D_CHECK(header.num_vertices <= data_lines && header.num_faces <= data_lines &&
+                      data_lines - header.num_vertices >= header.num_faces,
+                  path, ": truncated PLY: the header declares ", header.num_vertices,
+                  " vertices and ", header.num_faces, " faces but the file has only ", data_lines,
+                  " data lines");
   } else {
+    const long long have = static_cast<long long>(content.size() - header.data_offset);
+    // Counts larger than the file's bytes cannot fit (and would overflow the products below).
+    SYMFM6D_CHECK(header.num_vertices <= have && header.num_faces <= have, path,
+                  ": truncated binary PLY: the header declares ", header.num_vertices,
+                  " vertices and ", header.num_faces, " faces, but only ", have, " bytes follow");
     const long long needed =
         header.num_vertices * header.vertex_bytes + header.num_faces * header.min_face_bytes;
-    const long long have = static_cast<long long>(content.size() - header.data_offset);
     SYMFM6D_CHECK(have >= needed, path, ": truncated binary PLY: the header declares ",
                   header.num_vertices, " vertices and ", header.num_faces,
                   " faces, which need at least ", needed, " bytes, but only ", have, " follow");
@@ -283,9 +322,27 @@ Mesh ReadMesh(const std::string& path, double unit_scale) {
   Assimp::Importer importer;
   importer.SetPropertyInteger(AI_CONFIG_PP_SBP_REMOVE,
                               aiPrimitiveType_POINT | aiPrimitiveType_LINE);
-  const aiScene* scene =
-      importer.ReadFile(path, aiProcess_Triangulate | aiProcess_JoinIdenticalVertices |
-                                  aiProcess_PreTransformVertices);
+  // Loaded without post-processing first, validated (ValidateDataStructure rejects faces without
+  // indices, indices past the vertices, ...) and each mesh's primitive types recomputed from its
+  // faces: assimp's loaders can set them wrongly for a corrupt file, and Triangulate then fails
+  // an assertion, which aborts the process.
+  const aiScene* loaded = importer.ReadFile(path, aiProcess_ValidateDataStructure);
+  SYMFM6D_CHECK(loaded != nullptr, path, ": cannot read mesh (", importer.GetErrorString(), ")");
+  for (unsigned m = 0; m < loaded->mNumMeshes; ++m) {
+    aiMesh* part = loaded->mMeshes[m];
+    unsigned types = 0;
+    for (unsigned f = 0; f < part->mNumFaces; ++f) {
+      const unsigned n = part->mFaces[f].mNumIndices;
+      SYMFM6D_CHECK(n > 0, path, ": face ", f, " of mesh ", m, " has no vertices");
+      types |= n == 1   ? aiPrimitiveType_POINT
+               : n == 2 ? aiPrimitiveType_LINE
+               : n == 3 ? aiPrimitiveType_TRIANGLE
+                        : aiPrimitiveType_POLYGON;
+    }
+    part->mPrimitiveTypes = types;
+  }
+  const aiScene* scene = importer.ApplyPostProcessing(
+      aiProcess_Triangulate | aiProcess_JoinIdenticalVertices | aiProcess_PreTransformVertices);
   SYMFM6D_CHECK(scene != nullptr, path, ": cannot read mesh (", importer.GetErrorString(), ")");
   SYMFM6D_CHECK(!(scene->mFlags & AI_SCENE_FLAGS_INCOMPLETE), path, ": incomplete scene (",
                 importer.GetErrorString(), ")");
@@ -328,7 +385,12 @@ Mesh ReadMesh(const std::string& path, double unit_scale) {
     for (unsigned f = 0; f < part->mNumFaces; ++f) {
       const aiFace& face = part->mFaces[f];
       if (face.mNumIndices != 3) continue;
-      for (int k = 0; k < 3; ++k) mesh.faces(k, f0) = static_cast<int>(v0 + face.mIndices[k]);
+      for (int k = 0; k < 3; ++k) {
+        SYMFM6D_CHECK(face.mIndices[k] < part->mNumVertices, path, ": face ", f, " of mesh ", m,
+                      " uses vertex ", face.mIndices[k], " but the mesh has ", part->mNumVertices,
+                      " vertices");
+        mesh.faces(k, f0) = static_cast<int>(v0 + face.mIndices[k]);
+      }
       ++f0;
     }
     v0 += part->mNumVertices;

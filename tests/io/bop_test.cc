@@ -238,6 +238,19 @@ TEST(BopScene, MalformedJsonNamesFileImageAndKey) {
   s.info["0"][0]["bbox_obj"] = {1, 2, 3};
   ExpectSceneError(s, {"scene_gt_info.json", "image 0", "gt 0", "'bbox_obj'"});
 
+  // Integers beyond int's range (found by fuzz_bop_scene; the cast was undefined behaviour).
+  s = ExampleJson();
+  s.gt["2"][0]["obj_id"] = 1e20;
+  ExpectSceneError(s, {"scene_gt.json", "image 2", "'obj_id'", "out of range"});
+
+  s = ExampleJson();
+  s.info["0"][0]["px_count_all"] = -3e12;
+  ExpectSceneError(s, {"scene_gt_info.json", "image 0", "'px_count_all'", "out of range"});
+
+  s = ExampleJson();
+  s.info["0"][0]["bbox_visib"] = {0, 0, 1e10, 4};
+  ExpectSceneError(s, {"scene_gt_info.json", "image 0", "gt 0", "'bbox_visib'", "range"});
+
   const std::string dir = TestDir() + "/broken";
   WriteScene(dir, ExampleJson(), false);
   WriteText(dir + "/scene_gt.json", "{\"0\": [");

@@ -4,6 +4,7 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include <filesystem>
+#include <vector>
 
 #include "tests/io/io_test_util.h"
 
@@ -82,6 +83,21 @@ TEST(ReadColor, BadFilesNameTheFileAndTheProblem) {
   const std::string deep = Join(dir, "deep.png");
   ASSERT_TRUE(cv::imwrite(deep, cv::Mat(4, 4, CV_16UC3, cv::Scalar(1000, 2000, 3000))));
   ExpectErrorWith([&] { ReadColor(deep); }, {deep, "8 bits", "16-bit"});
+
+  // A small file whose header declares a huge image is rejected before OpenCV allocates it.
+  std::vector<unsigned char> bytes;
+  ASSERT_TRUE(cv::imencode(".png", cv::Mat(4, 4, CV_8UC3, cv::Scalar(1, 2, 3)), bytes));
+  for (int i : {18, 22}) bytes[i] = 0x7F;  // IHDR width and height: 0x7F00 = 32512.
+  const std::string huge = Join(dir, "huge.png");
+  WriteText(huge, std::string(bytes.begin(), bytes.end()));
+  ExpectErrorWith([&] { ReadColor(huge); }, {huge, "header declares", "pixels"});
+  ASSERT_TRUE(cv::imencode(".jpg", cv::Mat(4, 4, CV_8UC3, cv::Scalar(1, 2, 3)), bytes));
+  for (size_t i = 2; i + 8 < bytes.size(); ++i) {
+    if (bytes[i] == 0xFF && bytes[i + 1] == 0xC0) bytes[i + 5] = bytes[i + 7] = 0x7F;  // SOF0.
+  }
+  const std::string huge_jpg = Join(dir, "huge.jpg");
+  WriteText(huge_jpg, std::string(bytes.begin(), bytes.end()));
+  ExpectErrorWith([&] { ReadColor(huge_jpg); }, {huge_jpg, "header declares", "pixels"});
 }
 
 // formats_metrics.md TV12: YCB raw 7500 / 10000 = 0.75 m; BOP ycbv 7500 × 0.1 mm = 750 mm.

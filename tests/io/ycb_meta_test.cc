@@ -5,6 +5,8 @@
 #include <matio.h>
 
 #include <filesystem>
+#include <fstream>
+#include <iterator>
 
 #include "tests/io/io_test_util.h"
 #include "tests/testing/eigen_matchers.h"
@@ -279,6 +281,30 @@ TEST(YcbMeta, TruncatedFilesNameTheFile) {
       }
     }
   }
+}
+
+// Inputs found by fuzz/fuzz_ycb_meta: matio allocated what a corrupt size declared (GiBs) before
+// reading, from a MAT v4 header (any file without the 128-byte v5 header) and from the
+// dimensions tag of an array.
+TEST(YcbMeta, CorruptSizesAreErrorsNotAllocations) {
+  const std::string dir = TestDir();
+  const std::string v4 = Join(dir, "v4.mat");
+  WriteText(v4, std::string("\0\0\0\0\xcd\x34\x2d\x70", 8) + "c-TT-file, Pat-ile,");
+  ExpectErrorWith([&] { ReadYcbMeta(v4); }, {v4, "cannot be opened", "128-byte"});
+  const std::string no_v5 = Join(dir, "no_v5.mat");
+  WriteText(no_v5, std::string(200, 'x'));
+  ExpectErrorWith([&] { ReadYcbMeta(no_v5); }, {no_v5, "cannot be opened", "MAT v5"});
+
+  const std::string good = Join(dir, "good.mat");
+  WriteYcbMeta(good, ExampleMeta(2));
+  std::ifstream stream(good, std::ios::binary);
+  std::string bytes((std::istreambuf_iterator<char>(stream)), std::istreambuf_iterator<char>());
+  // First element: tag (8 bytes), array flags (8 + 8), then the dimensions tag: its size.
+  ASSERT_EQ(bytes[128], 14);
+  bytes[128 + 8 + 16 + 4 + 3] = 0x5f;
+  const std::string dims = Join(dir, "dims.mat");
+  WriteText(dims, bytes);
+  ExpectErrorWith([&] { ReadYcbMeta(dims); }, {dims, "corrupt MAT file", "declares"});
 }
 
 TEST(YcbMeta, NonNumericFieldIsAnError) {

@@ -194,6 +194,46 @@ TEST_F(MeshIoTest, TruncatedPlyIsAnError) {
   ExpectReadError(Path("header.ply"), {Path("header.ply"), "truncated"});
 }
 
+// Inputs found by fuzz/fuzz_mesh_ply: assimp looped forever on the first two and aborted the
+// process (a failed assertion in its Triangulate step) on the third.
+TEST_F(MeshIoTest, CorruptPlyHeadersAreErrors) {
+  const std::string triangle =
+      "element face 1\nproperty list uchar int vertex_indices\nend_header\n0 0 0\n1 0 0\n0 1 0\n"
+      "3 0 1 2\n";
+  Spit(Path("type.ply"),
+       "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\n"
+       "property floamat y\nproperty float z\n" +
+           triangle);
+  ExpectReadError(Path("type.ply"), {Path("type.ply"), "'floamat'", "not a PLY type"});
+  Spit(Path("line.ply"),
+       "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\n"
+       "property float y\nprM\xff\xffty float z\n" +
+           triangle);
+  ExpectReadError(Path("line.ply"), {Path("line.ply"), "PLY header line"});
+  Spit(Path("format.ply"),
+       "ply\nformat ascli 1.0\nelement vertex 3\nproperty float x\n"
+       "property float y\nproperty float z\n" +
+           triangle);
+  ExpectReadError(Path("format.ply"), {Path("format.ply"), "'ascli'"});
+  std::string binary =
+      "ply\nformat binary_little_endian 1.0\nelement vertex 3\nproperty float x\n"
+      "pvoperty float y\nproperty float z\nelement face 1\n"
+      "property list uchar int vertex_indices\nend_header\n";
+  const float xyz[9] = {0, 0, 0, 1, 0, 0, 0, 1, 0};
+  binary.append(reinterpret_cast<const char*>(xyz), sizeof(xyz));
+  const unsigned char face[13] = {3, 0, 0, 0, 0, 1, 0, 0, 0, 2, 0, 0, 0};
+  binary.append(reinterpret_cast<const char*>(face), sizeof(face));
+  Spit(Path("binary.ply"), binary);
+  ExpectReadError(Path("binary.ply"), {Path("binary.ply")});
+  // A face index past the vertices.
+  Spit(Path("index.ply"),
+       "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\n"
+       "property float y\nproperty float z\nelement face 1\n"
+       "property list uchar int vertex_indices\nend_header\n0 0 0\n1 0 0\n"
+       "0 1 0\n3 0 1 7\n");
+  ExpectReadError(Path("index.ply"), {Path("index.ply")});
+}
+
 TEST_F(MeshIoTest, MissingTextureOrMaterialIsAnError) {
   const Mesh cube = testing::MakeCube();
   WriteMesh(cube, Path("a.obj"));
