@@ -113,8 +113,6 @@ void WriteOverlay(const std::string& path,
   std::vector<cv::Mat> tiles;
   const geometry::Rigid3d& world_from_cam0 = loaded.world_from_cams[0];
   for (size_t v = 0; v < loaded.sample.rgb.size(); ++v) {
-    cv::Mat bgr;
-    cv::cvtColor(loaded.sample.rgb[v], bgr, cv::COLOR_RGB2BGR);
     const geometry::Rigid3d camv_from_cam0 = loaded.world_from_cams[v].Inverse() * world_from_cam0;
     std::vector<engine::OverlayObject> objects;
     for (const engine::ObjectResult& o : result.objects) {
@@ -128,8 +126,7 @@ void WriteOverlay(const std::string& path,
       objects.push_back({e.class_id, camv_from_cam0 * e.cam0_from_obj, &m.model_points,
                          &m.keypoints_in_obj, false});
     }
-    engine::DrawPoseOverlay(bgr, loaded.cameras[v], objects);
-    tiles.push_back(bgr);
+    tiles.push_back(engine::RenderOverlay(loaded.sample.rgb[v], loaded.cameras[v], objects));
   }
   cv::Mat sheet;
   cv::hconcat(tiles, sheet);

@@ -205,8 +205,12 @@ void RunInfer(const CommonFlags& common, const InferFlags& flags) {
   const models::ModelOutput cpu{out.seg_logits.cpu(), out.kp_offsets.cpu(), out.ctr_offsets.cpu()};
   const double forward_s = timer.ElapsedSeconds();
   timer.Restart();
-  const std::vector<engine::PoseEstimate> poses = engine::EstimatePoses(
-      cpu, 0, batch.input.cld_xyz[0][0].cpu(), engine::ClassModels(models), config.eval.pose);
+  const std::map<int, engine::ClassModel> classes = engine::ClassModels(models);
+  const torch::Tensor cloud = batch.input.cld_xyz[0][0].cpu();
+  std::vector<engine::PoseEstimate> poses =
+      engine::EstimatePoses(cpu, 0, cloud, classes, config.eval.pose);
+  if (config.eval.icp)
+    engine::RefinePosesIcp(poses, cpu, 0, cloud, classes, config.eval.icp_options);
   const double pose_s = timer.ElapsedSeconds();
 
   fs::create_directories(flags.out);
@@ -232,8 +236,6 @@ void RunInfer(const CommonFlags& common, const InferFlags& flags) {
       {"seconds", {{"preprocess", preprocess_s}, {"forward", forward_s}, {"pose", pose_s}}}};
   WriteFileAtomic(flags.out + "/poses.json", result.dump(2) + "\n");
   for (size_t v = 0; v < views.size(); ++v) {
-    cv::Mat bgr;
-    cv::cvtColor(views[v].rgb, bgr, cv::COLOR_RGB2BGR);
     const geometry::Rigid3d camv_from_cam0 =
         views[v].world_from_cam.Inverse() * views[0].world_from_cam;
     std::vector<engine::OverlayObject> drawn;
@@ -242,7 +244,7 @@ void RunInfer(const CommonFlags& common, const InferFlags& flags) {
       drawn.push_back({p.class_id, camv_from_cam0 * p.cam0_from_obj, &m.model_points,
                        &m.keypoints_in_obj, false});
     }
-    engine::DrawPoseOverlay(bgr, views[v].camera, drawn);
+    const cv::Mat bgr = engine::RenderOverlay(views[v].rgb, views[v].camera, drawn);
     std::vector<uchar> png;
     cv::imencode(".png", bgr, png);
     WriteFileAtomic(flags.out + "/overlay_" + std::to_string(v) + ".png",

@@ -59,6 +59,9 @@ eval:
   centre_filter_factor: 0.8   # ... within this times the object radius
   min_points: 10              # fewer points of a class: no pose
   multi_instance: false       # one pose per centre-vote mode instead of one per class
+  icp: false                  # refine poses with point-to-point ICP on their segmented points
+  icp_iterations: 20          #   (beyond the reference; the README reports whether it helps)
+  icp_max_distance_m: 0.02    #   correspondences farther than this are ignored
   min_object_points: 20       # ground-truth objects with fewer points in the fused cloud are not scored
   max_threshold_m: 0.1        # AUC range (YCB-Video: 10 cm)
   accuracy_threshold_m: 0.02  # the "< 2 cm" accuracy

@@ -92,7 +92,9 @@ EpochLoader::EpochLoader(std::shared_ptr<const MultiViewDataset> dataset,
       torch::data::DataLoaderOptions()
           .batch_size(1)
           .workers(static_cast<size_t>(options.workers))
-          .max_jobs(static_cast<size_t>(std::max(1, options.workers) * options.prefetch))
+          // Without workers no job may be queued: LibTorch 1.13's reset() queues max_jobs
+          // requests that only workers consume, and the main thread would skip them.
+          .max_jobs(static_cast<size_t>(options.workers * options.prefetch))
           .enforce_ordering(true));
   impl_->it = impl_->loader->begin();
 }

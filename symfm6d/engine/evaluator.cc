@@ -18,6 +18,7 @@ std::map<int, ClassModel> ClassModels(const data::ObjectModels& models) {
     c.keypoints_in_obj = model.keypoints_in_obj;
     c.centre_in_obj = model.centre_in_obj;
     c.radius = model.radius_m;
+    c.model_points = model.model_points;
     classes[id] = c;
   }
   return classes;

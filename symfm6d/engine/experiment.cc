@@ -132,6 +132,9 @@ KeyTable() {
       SYMFM6D_KEY("eval.centre_filter_factor", double, eval.pose.centre_filter_factor),
       SYMFM6D_KEY("eval.min_points", int, eval.pose.min_points),
       SYMFM6D_KEY("eval.multi_instance", bool, eval.pose.multi_instance),
+      SYMFM6D_KEY("eval.icp", bool, eval.icp),
+      SYMFM6D_KEY("eval.icp_iterations", int, eval.icp_options.max_iterations),
+      SYMFM6D_KEY("eval.icp_max_distance_m", double, eval.icp_options.max_distance_m),
       SYMFM6D_KEY("eval.min_object_points", int, eval.min_object_points),
       SYMFM6D_KEY("eval.max_threshold_m", double, eval.max_threshold_m),
       SYMFM6D_KEY("eval.accuracy_threshold_m", double, eval.accuracy_threshold_m),
@@ -297,6 +300,7 @@ void ExperimentConfig::Check() const {
     data.objects.Check();
     train.loss.Check();
     eval.pose.Check();
+    eval.icp_options.Check();
     SYMFM6D_CHECK(train.epochs >= 1, "train.epochs must be >= 1");
     SYMFM6D_CHECK(train.batch_size >= 1, "train.batch_size must be >= 1");
     SYMFM6D_CHECK(train.lr > 0, "train.lr must be > 0");
@@ -393,6 +397,9 @@ std::string ExperimentConfig::ToYaml() const {
     kv("centre_filter_factor", eval.pose.centre_filter_factor);
     kv("min_points", eval.pose.min_points);
     kv("multi_instance", eval.pose.multi_instance);
+    kv("icp", eval.icp);
+    kv("icp_iterations", eval.icp_options.max_iterations);
+    kv("icp_max_distance_m", eval.icp_options.max_distance_m);
     kv("min_object_points", eval.min_object_points);
     kv("max_threshold_m", eval.max_threshold_m);
     kv("accuracy_threshold_m", eval.accuracy_threshold_m);

@@ -35,6 +35,9 @@ struct DataConfig {
 
 struct EvalConfig {
   PoseEstimationOptions pose;
+  bool icp =
+      false;  ///< Refine every pose with ICP against its segmented points (not in the reference).
+  geometry::IcpOptions icp_options;
   /// Ground-truth objects with fewer labelled points in the fused cloud are not scored.
   int min_object_points = 20;
   double max_threshold_m = 0.1;        ///< AUC range (YCB-Video: 10 cm).

@@ -125,4 +125,35 @@ std::vector<PoseEstimate> EstimatePoses(const models::ModelOutput& output,
   return estimates;
 }
 
+void RefinePosesIcp(std::vector<PoseEstimate>& estimates,
+                    const models::ModelOutput& output,
+                    int64_t b,
+                    const torch::Tensor& points,
+                    const std::map<int, ClassModel>& classes,
+                    const geometry::IcpOptions& options) {
+  if (estimates.empty()) return;
+  torch::NoGradGuard no_grad;
+  const torch::Tensor labels_t =
+      output.seg_logits[b].argmax(0).to(torch::kCPU, torch::kInt64).contiguous();
+  const int64_t* labels = labels_t.data_ptr<int64_t>();
+  const Eigen::Matrix3Xd cloud = tensor::TensorToPoints(points).cast<double>();
+  for (PoseEstimate& estimate : estimates) {
+    const auto it = classes.find(estimate.class_id);
+    if (it == classes.end() || it->second.model_points.cols() < 3) continue;
+    const ClassModel& model = it->second;
+    const Eigen::Vector3d centre = estimate.cam0_from_obj * model.centre_in_obj;
+    std::vector<Eigen::Index> members;
+    for (Eigen::Index i = 0; i < cloud.cols(); ++i) {
+      if (labels[i] == estimate.class_id && (cloud.col(i) - centre).norm() < 1.2 * model.radius)
+        members.push_back(i);
+    }
+    Eigen::Matrix3Xd observed(3, static_cast<Eigen::Index>(members.size()));
+    for (size_t k = 0; k < members.size(); ++k)
+      observed.col(static_cast<Eigen::Index>(k)) = cloud.col(members[k]);
+    estimate.cam0_from_obj =
+        geometry::RefinePoseIcp(estimate.cam0_from_obj, model.model_points, observed, options)
+            .cam_from_obj;
+  }
+}
+
 }  // namespace symfm6d::engine

@@ -5,6 +5,7 @@
 // the modes of its centre votes.
 #pragma once
 
+#include "symfm6d/geometry/icp.h"
 #include "symfm6d/geometry/mean_shift.h"
 #include "symfm6d/geometry/rigid3.h"
 #include "symfm6d/models/network.h"
@@ -21,7 +22,8 @@ namespace symfm6d::engine {
 struct ClassModel {
   Eigen::Matrix3Xd keypoints_in_obj;  ///< 3×K, metres.
   Eigen::Vector3d centre_in_obj = Eigen::Vector3d::Zero();
-  double radius = 0.1;  ///< Metres (the reference's radius.txt), for the centre filter.
+  double radius = 0.1;            ///< Metres (the reference's radius.txt), for the centre filter.
+  Eigen::Matrix3Xd model_points;  ///< 3×P surface samples, object frame (ICP refinement).
 };
 
 struct PoseEstimationOptions {
@@ -50,5 +52,15 @@ std::vector<PoseEstimate> EstimatePoses(const models::ModelOutput& output,
                                         const torch::Tensor& points,
                                         const std::map<int, ClassModel>& classes,
                                         const PoseEstimationOptions& options = {});
+
+/// Optional refinement beyond the reference: point-to-point ICP of every estimate's model points
+/// against the points of batch element `b` segmented as its class within 1.2·radius of the
+/// estimated centre (geometry::RefinePoseIcp). Classes without model points are left as they are.
+void RefinePosesIcp(std::vector<PoseEstimate>& estimates,
+                    const models::ModelOutput& output,
+                    int64_t b,
+                    const torch::Tensor& points,
+                    const std::map<int, ClassModel>& classes,
+                    const geometry::IcpOptions& options = {});
 
 }  // namespace symfm6d::engine

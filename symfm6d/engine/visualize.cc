@@ -69,6 +69,27 @@ void DrawPoseOverlay(cv::Mat& bgr,
   }
 }
 
+cv::Mat RenderOverlay(const cv::Mat& rgb,
+                      const geometry::PinholeCamera& camera,
+                      const std::vector<OverlayObject>& objects,
+                      int min_width) {
+  SYMFM6D_CHECK(rgb.type() == CV_8UC3 && !rgb.empty(), "RenderOverlay: the image must be CV_8UC3");
+  const int factor = std::max(1, (min_width + rgb.cols - 1) / rgb.cols);
+  cv::Mat bgr;
+  cv::cvtColor(rgb, bgr, cv::COLOR_RGB2BGR);
+  if (factor > 1) cv::resize(bgr, bgr, {}, factor, factor, cv::INTER_NEAREST);
+  // Pixel centres: pixel u of the original spans [factor·u, factor·(u+1)) of the enlarged image.
+  geometry::PinholeCamera scaled = camera;
+  scaled.fx *= factor;
+  scaled.fy *= factor;
+  scaled.cx = (camera.cx + 0.5) * factor - 0.5;
+  scaled.cy = (camera.cy + 0.5) * factor - 0.5;
+  scaled.width = bgr.cols;
+  scaled.height = bgr.rows;
+  DrawPoseOverlay(bgr, scaled, objects);
+  return bgr;
+}
+
 std::string WriteTrainingCurves(const std::string& run_dir) {
   const std::string path = run_dir + "/metrics.jsonl";
   std::ifstream file(path);

@@ -31,6 +31,13 @@ void DrawPoseOverlay(cv::Mat& bgr,
                      const geometry::PinholeCamera& camera,
                      const std::vector<OverlayObject>& objects);
 
+/// `rgb` (CV_8UC3 RGB) as BGR with the objects drawn in, enlarged by an integer factor (nearest
+/// neighbour) to at least `min_width` pixels so small views stay legible.
+cv::Mat RenderOverlay(const cv::Mat& rgb,
+                      const geometry::PinholeCamera& camera,
+                      const std::vector<OverlayObject>& objects,
+                      int min_width = 480);
+
 /// Reads RUN_DIR/metrics.jsonl (written by the trainer) and writes RUN_DIR/curves.png: the
 /// training loss (and its terms) per step, smoothed, on a log scale, and the validation loss and
 /// ADD-S AUC per epoch. Throws naming the file when it is missing or malformed. Returns the path.

@@ -70,6 +70,37 @@ TEST(Pipeline, GenerateTrainResumeEvaluateInfer) {
   ASSERT_EQ(RunApp("symfm6d_generate", generate + " --scenes 1 --split test --seed 7").exit_code,
             0);
 
+  // The dataset checks out; a pose moved by 20 cm is found and named.
+  const RunResult check = RunApp("symfm6d_dataset", "check " + data);
+  ASSERT_EQ(check.exit_code, 0) << check.output;
+  EXPECT_NE(check.output.find("4 scenes, 12 frames"), std::string::npos) << check.output;
+  EXPECT_NE(check.output.find("no problems found"), std::string::npos) << check.output;
+  const fs::path broken = root / "broken";
+  fs::copy(data, broken, fs::copy_options::recursive);
+  size_t moved = 0;  // The most visible object of image 1.
+  {
+    const nlohmann::json info = ReadJson(broken / "train" / "000000" / "scene_gt_info.json");
+    for (size_t g = 0; g < info["1"].size(); ++g) {
+      if (info["1"][g]["px_count_visib"].get<int>() > info["1"][moved]["px_count_visib"].get<int>())
+        moved = g;
+    }
+    const fs::path gt_path = broken / "train" / "000000" / "scene_gt.json";
+    nlohmann::json gt = ReadJson(gt_path);
+    gt["1"][moved]["cam_t_m2c"][0] = gt["1"][moved]["cam_t_m2c"][0].get<double>() + 200.0;
+    std::ofstream(gt_path) << gt.dump();
+  }
+  const RunResult bad = RunApp("symfm6d_dataset", "check " + broken.string() + " --split train");
+  EXPECT_EQ(bad.exit_code, 1) << bad.output;
+  EXPECT_NE(bad.output.find("1 problem(s)"), std::string::npos) << bad.output;
+  const std::string named =
+      "000001_00000" + std::to_string(moved) + ".png: gt " + std::to_string(moved);
+  EXPECT_NE(bad.output.find(named), std::string::npos) << bad.output;
+  const fs::path shown = root / "sample.png";
+  const RunResult show =
+      RunApp("symfm6d_dataset", "show " + data + " --points-per-view 512 --out " + shown.string());
+  ASSERT_EQ(show.exit_code, 0) << show.output;
+  EXPECT_GT(fs::file_size(shown), 1000u);
+
   // Train two steps with validation at the end of the epoch.
   const std::string run = (root / "run").string();
   const std::string train = kTiny + "--set data.dataset=" + data + " --run-dir " + run;
@@ -93,6 +124,38 @@ TEST(Pipeline, GenerateTrainResumeEvaluateInfer) {
   ASSERT_EQ(resumed.exit_code, 0) << resumed.output;
   EXPECT_NE(resumed.output.find("resumed"), std::string::npos) << resumed.output;
   EXPECT_EQ(CountLines(fs::path(run) / "metrics.jsonl"), lines_after_first + 3);
+
+  // Seeded runs on one thread are bit-for-bit identical: the same losses at every step.
+  const std::string again_a = (root / "det_a").string(), again_b = (root / "det_b").string();
+  const std::string det = kTiny + "--set data.dataset=" + data + " train.max_steps=2 --seed 4";
+  ASSERT_EQ(RunApp("symfm6d_train", det + " --run-dir " + again_a).exit_code, 0);
+  ASSERT_EQ(RunApp("symfm6d_train", det + " --run-dir " + again_b).exit_code, 0);
+  auto losses = [](const fs::path& metrics) {
+    std::ifstream file(metrics);
+    std::vector<double> values;
+    for (std::string line; std::getline(file, line);) {
+      const nlohmann::json j = nlohmann::json::parse(line);
+      if (j.contains("loss")) values.push_back(j["loss"].get<double>());
+    }
+    return values;
+  };
+  const std::vector<double> losses_a = losses(fs::path(again_a) / "metrics.jsonl");
+  EXPECT_EQ(losses_a.size(), 2u);
+  EXPECT_EQ(losses_a, losses(fs::path(again_b) / "metrics.jsonl"));
+
+  // A single-view FFB6D run's weights start a multi-view SyMFM6D run.
+  const std::string single = (root / "single").string(), multi = (root / "multi").string();
+  const RunResult one_view =
+      RunApp("symfm6d_train", kTiny + "--set data.dataset=" + data +
+                                  " model.model=ffb6d data.num_views=1 data.points_per_view=1024 "
+                                  "train.max_steps=1 --run-dir " +
+                                  single);
+  ASSERT_EQ(one_view.exit_code, 0) << one_view.output;
+  const RunResult from_single = RunApp(
+      "symfm6d_train", kTiny + "--set data.dataset=" + data + " train.max_steps=1 " +
+                           "train.init_checkpoint=" + single + "/last.pt --run-dir " + multi);
+  ASSERT_EQ(from_single.exit_code, 0) << from_single.output;
+  EXPECT_NE(from_single.output.find("initialised from"), std::string::npos) << from_single.output;
 
   // Evaluate the model on the test split.
   const std::string eval_out = (root / "eval").string();

@@ -2,6 +2,7 @@
 
 #include "symfm6d/core/check.h"
 #include "symfm6d/core/random.h"
+#include "symfm6d/data/loader.h"
 #include "symfm6d/io/bop.h"
 #include "symfm6d/mesh/builtin_objects.h"
 #include "symfm6d/mesh/keypoints.h"
@@ -530,6 +531,108 @@ TEST(DatasetOptions, CheckNamesTheOption) {
   model.num_keypoints = 8;
   model.continuous_steps = 0;
   EXPECT_ERROR_NAMING(model.Check(), "continuous_steps");
+}
+
+// The loader: full-size pyramids (4 layers need 3 x 512 points for knn = 16 in the last one).
+DatasetOptions LoaderOptionsFor(const std::string& dir) {
+  DatasetOptions options;
+  options.dataset_dir = dir;
+  options.num_views = 3;
+  options.sample.sampling.points_per_view = 512;
+  options.sample.sampling.min_points = 100;
+  options.seed = 5;
+  return options;
+}
+
+TEST(EpochOrder, IsAPermutationSeededByEpoch) {
+  const std::vector<int64_t> a = EpochOrder(20, 0, 1, true), b = EpochOrder(20, 0, 1, true);
+  const std::vector<int64_t> c = EpochOrder(20, 1, 1, true);
+  EXPECT_EQ(a, b);
+  EXPECT_NE(a, c);
+  std::vector<int64_t> sorted = a;
+  std::sort(sorted.begin(), sorted.end());
+  for (int64_t i = 0; i < 20; ++i) EXPECT_EQ(sorted[i], i);
+  const std::vector<int64_t> plain = EpochOrder(5, 3, 1, false);
+  EXPECT_EQ(plain, (std::vector<int64_t>{0, 1, 2, 3, 4}));
+}
+
+TEST_F(DatasetTest, LoaderGivesTheSameSamplesWithAnyNumberOfWorkers) {
+  auto dataset = std::make_shared<const MultiViewDataset>(LoaderOptionsFor(*dataset_), *models_);
+  ASSERT_GE(dataset->size(), 3);
+  auto load_all = [&](int workers, int64_t begin) {
+    LoaderOptions options;
+    options.workers = workers;
+    options.seed = 3;
+    EpochLoader loader(dataset, 1, begin, options);
+    std::vector<Example> examples;
+    while (std::optional<Example> e = loader.Next()) examples.push_back(std::move(*e));
+    EXPECT_EQ(loader.position(), dataset->size());
+    return examples;
+  };
+  const std::vector<Example> serial = load_all(0, 0), parallel = load_all(2, 0);
+  ASSERT_EQ(serial.size(), static_cast<size_t>(dataset->size()));
+  ASSERT_EQ(parallel.size(), serial.size());
+  const std::vector<int64_t> order = EpochOrder(dataset->size(), 1, 3, true);
+  for (size_t i = 0; i < serial.size(); ++i) {
+    ASSERT_TRUE(serial[i].ok()) << serial[i].error;
+    ASSERT_TRUE(parallel[i].ok()) << parallel[i].error;
+    EXPECT_EQ(serial[i].index, order[i]);
+    EXPECT_EQ(parallel[i].index, order[i]);
+    EXPECT_TRUE(
+        torch::equal(serial[i].batch->input.cld_rgb_nrm, parallel[i].batch->input.cld_rgb_nrm));
+    EXPECT_TRUE(torch::equal(serial[i].batch->targets.labels, parallel[i].batch->targets.labels));
+    EXPECT_EQ(serial[i].sample->group, parallel[i].sample->group);
+  }
+  // Starting mid-epoch (a resumed run) continues with the same samples.
+  const std::vector<Example> tail = load_all(1, 2);
+  ASSERT_EQ(tail.size(), serial.size() - 2);
+  EXPECT_EQ(tail[0].index, serial[2].index);
+  EXPECT_TRUE(torch::equal(tail[0].batch->input.rgb, serial[2].batch->input.rgb));
+}
+
+TEST_F(DatasetTest, LoaderReportsUnusableSamplesAndGoesOn) {
+  const std::string copy = CopyDataset("loader_bad_depth");
+  const std::string depth_path = copy + "/train/000000/depth/000001.png";
+  const std::string bytes = ReadText(depth_path);
+  WriteText(depth_path, bytes.substr(0, bytes.size() / 3));
+  auto dataset = std::make_shared<const MultiViewDataset>(LoaderOptionsFor(copy), *models_);
+  LoaderOptions options;
+  options.workers = 2;
+  options.shuffle = false;
+  EpochLoader loader(dataset, 0, 0, options);
+  std::vector<Example> examples;
+  while (std::optional<Example> e = loader.Next()) examples.push_back(std::move(*e));
+  ASSERT_EQ(examples.size(), static_cast<size_t>(dataset->size()));
+  EXPECT_FALSE(examples[0].ok());  // Group 0 holds images 0, 1, 2 of scene 0.
+  EXPECT_NE(examples[0].error.find("depth/000001.png"), std::string::npos) << examples[0].error;
+  EXPECT_TRUE(examples[1].ok()) << examples[1].error;
+  // Collation drops the unusable one.
+  const std::optional<Batch> batch = CollateExamples(examples);
+  ASSERT_TRUE(batch.has_value());
+  EXPECT_EQ(batch->size(), static_cast<int64_t>(examples.size()) - 1);
+  EXPECT_FALSE(CollateExamples({examples[0]}).has_value());
+}
+
+TEST_F(DatasetTest, TorchDataLoaderBatchesNamedExamples) {
+  auto dataset = std::make_shared<const MultiViewDataset>(LoaderOptionsFor(*dataset_), *models_);
+  const std::vector<int64_t> order = EpochOrder(dataset->size(), 0, 0, false);
+  auto loader = torch::data::make_data_loader(
+      TorchMultiViewDataset(dataset, 0, order),
+      torch::data::samplers::SequentialSampler(order.size()),
+      torch::data::DataLoaderOptions().batch_size(2).workers(2).enforce_ordering(true));
+  int64_t seen = 0;
+  for (std::vector<Example>& examples : *loader) {
+    ASSERT_LE(examples.size(), 2u);
+    for (const Example& e : examples) {
+      EXPECT_EQ(e.index, seen++);
+      ASSERT_TRUE(e.ok()) << e.error;
+      EXPECT_EQ(e.batch->input.rgb.size(1), 3);  // [B, V, 3, H, W]
+    }
+    const std::optional<Batch> batch = CollateExamples(examples);
+    ASSERT_TRUE(batch.has_value());
+    EXPECT_EQ(batch->size(), static_cast<int64_t>(examples.size()));
+  }
+  EXPECT_EQ(seen, dataset->size());
 }
 
 }  // namespace

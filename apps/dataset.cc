@@ -1,0 +1,354 @@
+// symfm6d_dataset: is my copy of a dataset sound, and what does a sample look like?
+//
+//   symfm6d_dataset check DIR [--format bop|ycbv|mvycb] [--split train] [--list FILE]
+//   symfm6d_dataset show DIR [--split train] [--scene 0] [--images 0,1,2] [--out sample.png]
+//       [--points-per-view 2048]
+//
+// check reads every frame a training or evaluation run would read and verifies what can be
+// verified: files present and decodable, image sizes agree, rotations orthonormal, object ids
+// known, each annotated pose projects the model onto the object's visible mask, depth present.
+// It prints a summary (scenes, frames, objects per class, visible fractions) and every problem
+// found, one line each naming the file; the exit code is 1 when there is a problem.
+// show (BOP) writes a PNG of one multi-view sample: each view with the sampled points coloured
+// by their class, and every object's keypoint targets and centre drawn in.
+#include "symfm6d/data/dataset.h"
+
+#include "symfm6d/core/check.h"
+#include "symfm6d/core/logging.h"
+#include "symfm6d/core/progress.h"
+#include "symfm6d/core/text.h"
+#include "symfm6d/engine/visualize.h"
+#include "symfm6d/io/bop.h"
+#include "symfm6d/io/mvycb.h"
+#include "symfm6d/io/ycb.h"
+
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include <filesystem>
+#include <map>
+#include <random>
+
+#include "apps/common/app.h"
+
+namespace symfm6d::apps {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct DatasetFlags {
+  std::string dir;
+  std::string format = "bop";
+  std::string split;
+  std::string list;
+  int scene = 0;
+  std::string images = "0,1,2";
+  std::string out = "sample.png";
+  int points_per_view = 2048;
+  int max_problems = 50;
+};
+
+// What a check found.
+struct Report {
+  int64_t scenes = 0, frames = 0;
+  std::map<int, int64_t> instances;  ///< Per class.
+  std::map<int, double> visib_sum;   ///< Per class, sum of visible fractions.
+  std::vector<std::string> problems;
+  void Problem(const std::string& p) { problems.push_back(p); }
+};
+
+// Share of the visible mask's pixels inside the box of the projected model (grown by 3 px): a
+// wrong pose, a wrong model unit or a swapped mask leaves most of the mask outside.
+double MaskInsideProjection(const cv::Mat& mask,
+                            const geometry::PinholeCamera& camera,
+                            const geometry::Rigid3d& cam_from_obj,
+                            const Eigen::Matrix3Xd& model_points) {
+  double u0 = 1e9, v0 = 1e9, u1 = -1e9, v1 = -1e9;
+  for (Eigen::Index i = 0; i < model_points.cols(); ++i) {
+    const Eigen::Vector3d p = cam_from_obj * Eigen::Vector3d(model_points.col(i));
+    if (p.z() <= 1e-6) continue;
+    const double u = camera.fx * p.x() / p.z() + camera.cx,
+                 v = camera.fy * p.y() / p.z() + camera.cy;
+    u0 = std::min(u0, u), u1 = std::max(u1, u), v0 = std::min(v0, v), v1 = std::max(v1, v);
+  }
+  int64_t inside = 0, total = 0;
+  for (int y = 0; y < mask.rows; ++y) {
+    const uint8_t* row = mask.ptr<uint8_t>(y);
+    for (int x = 0; x < mask.cols; ++x) {
+      if (row[x] == 0) continue;
+      ++total;
+      inside += x >= u0 - 3 && x <= u1 + 3 && y >= v0 - 3 && y <= v1 + 3;
+    }
+  }
+  return total > 0 ? static_cast<double>(inside) / static_cast<double>(total) : 1.0;
+}
+
+void CheckBop(const DatasetFlags& flags, Report& report) {
+  const data::ObjectModels models = data::LoadBopObjectModels(flags.dir);
+  std::set<int> ids;
+  for (const auto& [id, m] : models) ids.insert(id);
+  std::vector<std::string> splits;
+  if (!flags.split.empty()) {
+    splits.push_back(flags.split);
+  } else {
+    for (const auto& entry : fs::directory_iterator(flags.dir)) {
+      const std::string name = entry.path().filename().string();
+      if (entry.is_directory() && name != "models" &&
+          !io::BopDataset(flags.dir, name).SceneIds().empty())
+        splits.push_back(name);
+    }
+    std::sort(splits.begin(), splits.end());
+  }
+  SYMFM6D_CHECK(!splits.empty(), flags.dir, ": no split folder with scenes");
+  for (const std::string& split : splits) {
+    const io::BopDataset dataset(flags.dir, split);
+    const std::vector<int> scene_ids = dataset.SceneIds();
+    core::ProgressBar bar(std::max<int64_t>(1, static_cast<int64_t>(scene_ids.size())),
+                          "check " + split, "scene");
+    for (int scene_id : scene_ids) {
+      ++report.scenes;
+      std::optional<io::BopScene> scene;
+      try {
+        scene.emplace(dataset.ReadScene(scene_id));
+        scene->CheckObjectIds(ids);
+      } catch (const std::exception& e) {
+        report.Problem(e.what());
+        bar.Update(1);
+        continue;
+      }
+      for (int im_id : scene->ImageIds()) {
+        ++report.frames;
+        try {
+          const io::BopFrame frame = scene->ReadFrame(im_id, true);
+          const io::BopImage& image = frame.annotation;
+          const std::string where = scene->dir() + " image " + std::to_string(im_id);
+          if (cv::countNonZero(frame.depth > 0) == 0) report.Problem(where + ": depth is all zero");
+          for (size_t g = 0; g < image.gt.size(); ++g) {
+            const int id = image.gt[g].obj_id;
+            ++report.instances[id];
+            const double visib = g < image.gt_info.size() ? image.gt_info[g].visib_fract : 1.0;
+            report.visib_sum[id] += visib;
+            if (g >= frame.masks_visib.size() || frame.masks_visib[g].empty()) continue;
+            const double share =
+                MaskInsideProjection(frame.masks_visib[g], frame.camera, image.gt[g].cam_from_obj,
+                                     models.at(id).model_points);
+            if (share < 0.9) {
+              char line[160];
+              std::snprintf(line, sizeof(line),
+                            ": gt %zu (obj_id %d): only %.0f %% of its visible mask lies where "
+                            "the annotated pose projects the model",
+                            g, id, 100 * share);
+              report.Problem(scene->MaskVisibPath(im_id, static_cast<int>(g)) + line);
+            }
+          }
+        } catch (const std::exception& e) {
+          report.Problem(e.what());
+        }
+      }
+      bar.Update(1);
+    }
+    bar.Finish();
+  }
+}
+
+void CheckYcb(const DatasetFlags& flags, Report& report) {
+  std::vector<std::string> items;
+  if (!flags.list.empty()) {
+    items = io::ReadYcbItemList(flags.list);
+  } else {
+    // Every data/XXXX/YYYYYY-color.png.
+    const fs::path data = fs::path(flags.dir) / "data";
+    SYMFM6D_CHECK(fs::is_directory(data), flags.dir, ": no data/ folder (give --list FILE)");
+    for (const auto& video : fs::directory_iterator(data)) {
+      if (!video.is_directory()) continue;
+      for (const auto& f : fs::directory_iterator(video.path())) {
+        const std::string name = f.path().filename().string();
+        const size_t cut = name.find("-color.png");
+        if (cut != std::string::npos)
+          items.push_back("data/" + video.path().filename().string() + "/" + name.substr(0, cut));
+      }
+    }
+    std::sort(items.begin(), items.end());
+  }
+  std::set<std::string> videos;
+  io::YcbReadOptions options;
+  options.num_classes = 21;
+  core::ProgressBar bar(std::max<int64_t>(1, static_cast<int64_t>(items.size())), "check", "frame");
+  for (const std::string& item : items) {
+    ++report.frames;
+    videos.insert(item.substr(0, item.rfind('/')));
+    try {
+      const io::YcbFrame frame = io::ReadYcbFrame(flags.dir, item, options);
+      if (cv::countNonZero(frame.depth > 0) == 0)
+        report.Problem(io::YcbItemPrefix(flags.dir, item) + "-depth.png: depth is all zero");
+      for (size_t k = 0; k < frame.meta.cls_indexes.size(); ++k) {
+        const int id = frame.meta.cls_indexes[k];
+        ++report.instances[id];
+        const int pixels = cv::countNonZero(frame.label == id);
+        report.visib_sum[id] += pixels > 0 ? 1.0 : 0.0;
+      }
+    } catch (const std::exception& e) {
+      report.Problem(e.what());
+    }
+    bar.Update(1);
+  }
+  bar.Finish();
+  report.scenes = static_cast<int64_t>(videos.size());
+}
+
+void CheckMvYcb(const DatasetFlags& flags, Report& report) {
+  const io::MvYcbDataset dataset(flags.dir);
+  const std::vector<int> sequences = dataset.ReadSplit(flags.split.empty() ? "test" : flags.split);
+  core::ProgressBar bar(std::max<int64_t>(1, static_cast<int64_t>(sequences.size())), "check",
+                        "sequence");
+  for (int sequence : sequences) {
+    ++report.scenes;
+    for (int frame_id : io::MvYcbViewGroups(3, 1)[0]) {
+      ++report.frames;
+      try {
+        const io::MvYcbFrame frame = dataset.ReadFrame(sequence, frame_id);
+        if (cv::countNonZero(frame.depth > 0) == 0)
+          report.Problem(dataset.DepthPath(sequence, frame_id) + ": depth is all zero");
+        for (const io::MvYcbObject& object : frame.pose.objects) {
+          ++report.instances[object.cls_id];
+          report.visib_sum[object.cls_id] += cv::countNonZero(frame.label == object.cls_id) > 0;
+        }
+      } catch (const std::exception& e) {
+        report.Problem(e.what());
+      }
+    }
+    bar.Update(1);
+  }
+  bar.Finish();
+}
+
+int RunCheck(const DatasetFlags& flags) {
+  Report report;
+  if (flags.format == "bop") {
+    CheckBop(flags, report);
+  } else if (flags.format == "ycbv") {
+    CheckYcb(flags, report);
+  } else if (flags.format == "mvycb") {
+    CheckMvYcb(flags, report);
+  } else {
+    SYMFM6D_THROW("--format must be bop, ycbv or mvycb, got '", flags.format, "'");
+  }
+  std::printf("%s (%s): %lld scenes, %lld frames\n", flags.dir.c_str(), flags.format.c_str(),
+              static_cast<long long>(report.scenes), static_cast<long long>(report.frames));
+  std::printf("| class | instances | mean visible fraction |\n|--:|--:|--:|\n");
+  for (const auto& [id, n] : report.instances) {
+    std::printf("| %d | %lld | %.2f |\n", id, static_cast<long long>(n),
+                n > 0 ? report.visib_sum[id] / static_cast<double>(n) : 0.0);
+  }
+  if (report.problems.empty()) {
+    std::printf("no problems found\n");
+    return 0;
+  }
+  std::printf("%zu problem(s):\n", report.problems.size());
+  for (size_t i = 0; i < report.problems.size() && static_cast<int>(i) < flags.max_problems; ++i)
+    std::printf("  %s\n", report.problems[i].c_str());
+  if (static_cast<int>(report.problems.size()) > flags.max_problems)
+    std::printf("  ... and %zu more\n", report.problems.size() - flags.max_problems);
+  return 1;
+}
+
+void RunShow(const CommonFlags& common, const DatasetFlags& flags) {
+  data::DatasetOptions options;
+  options.dataset_dir = flags.dir;
+  options.split = flags.split.empty() ? "train" : flags.split;
+  options.scene_ids = {flags.scene};
+  options.num_views = 1;
+  options.sample.sampling.points_per_view = flags.points_per_view;
+  options.sample.sampling.min_points = 1;
+  options.seed = common.seed;
+  const data::MultiViewDataset dataset(options, data::LoadBopObjectModels(flags.dir));
+  data::ViewGroup group{flags.scene, {}};
+  for (const std::string& id : core::SplitList(flags.images))
+    group.image_ids.push_back(std::stoi(id));
+  // The RandLA-Net pyramid keeps a quarter per layer; its last layer needs knn points.
+  const int needed = (16 * 64 + static_cast<int>(group.image_ids.size()) - 1) /
+                     static_cast<int>(group.image_ids.size());
+  SYMFM6D_CHECK(flags.points_per_view >= needed, "--points-per-view ", flags.points_per_view,
+                " is too few for ", group.image_ids.size(), " view(s); use at least ", needed);
+  std::vector<preprocess::ObjectTarget> objects;
+  const std::vector<preprocess::ViewInput> views = dataset.ReadViews(group, &objects, common.seed);
+  std::mt19937_64 rng(common.seed);
+  preprocess::SampleOptions sample_options = options.sample;
+  const std::optional<preprocess::Sample> sample =
+      preprocess::BuildSample(views, objects, sample_options, rng);
+  SYMFM6D_CHECK(sample.has_value(), "a view has too few pixels with depth");
+  std::vector<cv::Mat> tiles;
+  const int n = sample->points_per_view;
+  for (size_t v = 0; v < views.size(); ++v) {
+    cv::Mat bgr;
+    cv::cvtColor(views[v].rgb, bgr, cv::COLOR_RGB2BGR);
+    bgr = bgr * 0.5;
+    const int scale = std::max(1, bgr.cols / 320);
+    for (int i = 0; i < n; ++i) {
+      const int p = sample->choose[v][i];
+      const int label = sample->targets.labels[v * n + i];
+      const cv::Scalar colour = label > 0 ? engine::ClassColour(label) : cv::Scalar(140, 140, 140);
+      cv::circle(bgr, {p % bgr.cols, p / bgr.cols}, scale, colour, cv::FILLED);
+    }
+    // Keypoint targets (crosses) and centres (circles) in view v.
+    const geometry::Rigid3d camv_from_cam0 =
+        views[v].world_from_cam.Inverse() * views[0].world_from_cam;
+    for (const preprocess::ObjectTarget& o : objects) {
+      const cv::Scalar colour = engine::ClassColour(o.class_id);
+      auto project = [&](const Eigen::Vector3d& p_obj) {
+        const Eigen::Vector3d p = camv_from_cam0 * (o.cam0_from_obj * p_obj);
+        return cv::Point(static_cast<int>(views[v].camera.fx * p.x() / p.z() + views[v].camera.cx),
+                         static_cast<int>(views[v].camera.fy * p.y() / p.z() + views[v].camera.cy));
+      };
+      for (Eigen::Index k = 0; k < o.keypoints_in_obj.cols(); ++k)
+        cv::drawMarker(bgr, project(o.keypoints_in_obj.col(k)), colour, cv::MARKER_CROSS, 6 * scale,
+                       scale);
+      cv::circle(bgr, project(o.centre_in_obj), 4 * scale, colour, scale);
+    }
+    tiles.push_back(bgr);
+  }
+  cv::Mat sheet;
+  cv::hconcat(tiles, sheet);
+  std::vector<uchar> png;
+  SYMFM6D_CHECK(cv::imencode(".png", sheet, png), "cannot encode '", flags.out, "'");
+  WriteFileAtomic(flags.out, std::string(png.begin(), png.end()));
+  std::printf("scene %d images %s: %zu objects, %d points per view; wrote %s\n", flags.scene,
+              flags.images.c_str(), objects.size(), n, flags.out.c_str());
+}
+
+}  // namespace
+}  // namespace symfm6d::apps
+
+int main(int argc, char** argv) {
+  using namespace symfm6d::apps;
+  CLI::App app("symfm6d_dataset: check a dataset, or draw one multi-view sample");
+  app.require_subcommand(1);
+  CommonFlags common;
+  DatasetFlags flags;
+  common.Add(&app);
+  CLI::App* check = app.add_subcommand("check", "verify every frame a run would read");
+  check->add_option("dir", flags.dir, "dataset root")->required();
+  check->add_option("--format", flags.format, "bop, ycbv or mvycb")->capture_default_str();
+  check->add_option("--split", flags.split, "one split (default: every split; mvycb: test)");
+  check->add_option("--list", flags.list, "ycbv: an image-set list (default: every frame)");
+  check->add_option("--max-problems", flags.max_problems, "problems printed")
+      ->capture_default_str();
+  CLI::App* show = app.add_subcommand("show", "draw one multi-view sample (BOP) to a PNG");
+  show->add_option("dir", flags.dir, "BOP dataset root")->required();
+  show->add_option("--split", flags.split, "split (default train)");
+  show->add_option("--scene", flags.scene, "scene id")->capture_default_str();
+  show->add_option("--images", flags.images, "image ids, view 0 first")->capture_default_str();
+  show->add_option("--points-per-view", flags.points_per_view, "sampled points per view")
+      ->capture_default_str();
+  show->add_option("--out", flags.out, "PNG to write")->capture_default_str();
+  int code = 0;
+  const int status = RunApp(&app, argc, argv, [&] {
+    symfm6d::core::SetLogLevel(symfm6d::core::ParseLogLevel(common.log_level));
+    if (check->parsed()) {
+      code = RunCheck(flags);
+    } else {
+      RunShow(common, flags);
+    }
+  });
+  return status != 0 ? status : code;
+}
