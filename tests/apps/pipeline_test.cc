@@ -4,12 +4,14 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include <csignal>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <string>
 
 #include <sys/wait.h>
+#include <unistd.h>
 
 namespace {
 
@@ -237,6 +239,62 @@ TEST(Pipeline, AMissingDatasetIsNamed) {
   EXPECT_EQ(missing.exit_code, 1);
   EXPECT_NE(missing.output.find("nowhere"), std::string::npos) << missing.output;
   EXPECT_FALSE(fs::exists(run / "r" / "last.pt"));
+}
+
+// SIGKILL at a random step, then --resume: the run ends exactly where an uninterrupted one does
+// (deterministic CPU mode: one thread, fixed seed), and no checkpoint is ever half-written.
+TEST(Pipeline, KilledTrainingResumesToTheSameResult) {
+  const fs::path root = FreshDir("symfm6d_sigkill");
+  const std::string data = (root / "data").string();
+  ASSERT_EQ(RunApp("symfm6d_generate", "--config " + kSource +
+                                           "/configs/generate/main.yaml --objects 2,13 "
+                                           "--objects-min 2 --objects-max 2 --threads 1 "
+                                           "--scenes 3 --out " +
+                                           data)
+                .exit_code,
+            0);
+  const std::string train = kTiny + "--set data.dataset=" + data +
+                            " data.workers=0 train.epochs=3 data.val_split=none --seed 2";
+  const std::string whole = (root / "whole").string(), killed = (root / "killed").string();
+  ASSERT_EQ(RunApp("symfm6d_train", train + " --run-dir " + whole).exit_code, 0);
+
+  // Start the same run in the background and kill it once it is past its first checkpoint,
+  // somewhere in a later epoch (3 steps per epoch).
+  const std::string command = std::string(SYMFM6D_APPS_DIR) + "/symfm6d_train " + train +
+                              " --run-dir " + killed + " > " + (root / "log").string() +
+                              " 2>&1 & echo $!";
+  FILE* pipe = popen(command.c_str(), "r");
+  ASSERT_NE(pipe, nullptr);
+  int pid = 0;
+  ASSERT_EQ(fscanf(pipe, "%d", &pid), 1);
+  pclose(pipe);
+  const fs::path metrics = fs::path(killed) / "metrics.jsonl";
+  for (int i = 0; i < 600; ++i) {  // Up to 60 s.
+    if (fs::exists(fs::path(killed) / "last.pt") && CountLines(metrics) >= 4) break;
+    usleep(100 * 1000);
+  }
+  ASSERT_EQ(kill(pid, SIGKILL), 0);
+  waitpid(pid, nullptr, 0);
+  usleep(200 * 1000);
+  const size_t lines_at_kill = CountLines(metrics);
+  EXPECT_GE(lines_at_kill, 4u);
+  EXPECT_LT(lines_at_kill, CountLines(fs::path(whole) / "metrics.jsonl"));  // Killed mid-run.
+  const RunResult resumed = RunApp("symfm6d_train", train + " --run-dir " + killed + " --resume");
+  ASSERT_EQ(resumed.exit_code, 0) << resumed.output;
+  // The last epoch's losses of both runs are identical.
+  auto last_losses = [](const fs::path& path, size_t n) {
+    std::ifstream file(path);
+    std::vector<double> values;
+    for (std::string line; std::getline(file, line);) {
+      const nlohmann::json j = nlohmann::json::parse(line);
+      if (j.contains("loss")) values.push_back(j["loss"].get<double>());
+    }
+    return std::vector<double>(
+        values.end() - static_cast<std::ptrdiff_t>(std::min(n, values.size())), values.end());
+  };
+  const std::vector<double> expected = last_losses(fs::path(whole) / "metrics.jsonl", 3);
+  ASSERT_EQ(expected.size(), 3u);
+  EXPECT_EQ(last_losses(metrics, 3), expected);
 }
 
 }  // namespace
