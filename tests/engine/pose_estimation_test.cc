@@ -60,7 +60,7 @@ TEST(EstimatePoses, OnePosePerClassFromTheVotes) {
                                                 Pose(-1.0, {-0.15, 0.05, 0.9})};
   const Scene scene = MakeScene({3, 7}, poses, kps, 1500, 0.005f);
   std::map<int, ClassModel> classes;
-  for (int c : {3, 7}) classes[c] = ClassModel{kps, Eigen::Vector3d::Zero(), 0.08};
+  for (int c : {3, 7}) classes[c] = ClassModel{kps, Eigen::Vector3d::Zero(), 0.08, {}};
   const std::vector<PoseEstimate> estimates = EstimatePoses(scene.output, 0, scene.points, classes);
   ASSERT_EQ(estimates.size(), 2u);
   for (size_t o = 0; o < 2; ++o) {
@@ -77,7 +77,7 @@ TEST(EstimatePoses, MultiInstanceSeparatesTwoObjectsOfOneClass) {
   const std::vector<geometry::Rigid3d> poses = {Pose(0.3, {0.1, 0, 0.8}),
                                                 Pose(1.2, {-0.12, 0.02, 0.85})};
   const Scene scene = MakeScene({5, 5}, poses, kps, 1200, 0.005f);
-  std::map<int, ClassModel> classes = {{5, ClassModel{kps, Eigen::Vector3d::Zero(), 0.08}}};
+  std::map<int, ClassModel> classes = {{5, ClassModel{kps, Eigen::Vector3d::Zero(), 0.08, {}}}};
   PoseEstimationOptions options;
   EXPECT_EQ(EstimatePoses(scene.output, 0, scene.points, classes, options).size(),
             1u);  // The reference.
@@ -98,7 +98,7 @@ TEST(EstimatePoses, NoObjectsGiveAnEmptyResult) {
   Scene scene = MakeScene({3}, {Pose(0.3, {0.1, 0, 0.8})}, kps, 500, 0.005f);
   scene.output.seg_logits.zero_();
   scene.output.seg_logits[0][0].fill_(5.0);  // Everything background.
-  std::map<int, ClassModel> classes = {{3, ClassModel{kps, Eigen::Vector3d::Zero(), 0.08}}};
+  std::map<int, ClassModel> classes = {{3, ClassModel{kps, Eigen::Vector3d::Zero(), 0.08, {}}}};
   EXPECT_TRUE(EstimatePoses(scene.output, 0, scene.points, classes).empty());
   EXPECT_THROW(EstimatePoses(scene.output, 1, scene.points, classes), core::Error);
 }
