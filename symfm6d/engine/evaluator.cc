@@ -83,8 +83,10 @@ EvaluationResult Evaluate(models::PoseNet& model,
     timer.Restart();
     const models::ModelOutput cpu{output.seg_logits.cpu(), output.kp_offsets.cpu(),
                                   output.ctr_offsets.cpu()};
-    sample.estimates =
-        EstimatePoses(cpu, 0, batch.input.cld_xyz[0][0].cpu(), classes, options.config.pose);
+    const torch::Tensor cloud = batch.input.cld_xyz[0][0].cpu();
+    sample.estimates = EstimatePoses(cpu, 0, cloud, classes, options.config.pose);
+    if (options.config.icp)
+      RefinePosesIcp(sample.estimates, cpu, 0, cloud, classes, options.config.icp_options);
     sample.pose_s = timer.ElapsedSeconds();
     num_estimates += static_cast<int64_t>(sample.estimates.size());
 

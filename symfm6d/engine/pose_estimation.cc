@@ -1,6 +1,7 @@
 #include "symfm6d/engine/pose_estimation.h"
 
 #include "symfm6d/core/check.h"
+#include "symfm6d/core/logging.h"
 #include "symfm6d/geometry/pose_fit.h"
 #include "symfm6d/tensor/tensor.h"
 
@@ -150,9 +151,14 @@ void RefinePosesIcp(std::vector<PoseEstimate>& estimates,
     Eigen::Matrix3Xd observed(3, static_cast<Eigen::Index>(members.size()));
     for (size_t k = 0; k < members.size(); ++k)
       observed.col(static_cast<Eigen::Index>(k)) = cloud.col(members[k]);
-    estimate.cam0_from_obj =
-        geometry::RefinePoseIcp(estimate.cam0_from_obj, model.model_points, observed, options)
-            .cam_from_obj;
+    const geometry::IcpResult icp =
+        geometry::RefinePoseIcp(estimate.cam0_from_obj, model.model_points, observed, options);
+    SYMFM6D_LOG_DEBUG(
+        "ICP class {}: {} observed points, {} iterations, {} correspondences, "
+        "rms {:.4f} m, moved {:.4f} m",
+        estimate.class_id, observed.cols(), icp.iterations, icp.correspondences, icp.rms_m,
+        (icp.cam_from_obj.translation() - estimate.cam0_from_obj.translation()).norm());
+    estimate.cam0_from_obj = icp.cam_from_obj;
   }
 }
 

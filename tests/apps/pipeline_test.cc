@@ -171,6 +171,12 @@ TEST(Pipeline, GenerateTrainResumeEvaluateInfer) {
     EXPECT_TRUE(fs::exists(fs::path(eval_out) / file)) << file;
   }
   const nlohmann::json metrics = ReadJson(fs::path(eval_out) / "metrics.json");
+  // With ICP refinement the same evaluation runs through (its effect is measured by
+  // scripts/ablations.sh; RefinePoseIcp has its own tests).
+  const RunResult icp = RunApp("symfm6d_eval", config + "--set eval.icp=true --checkpoint " + run +
+                                                   "/last.pt --out " + (root / "icp").string());
+  ASSERT_EQ(icp.exit_code, 0) << icp.output;
+  EXPECT_TRUE(fs::exists(root / "icp" / "metrics.md"));
   EXPECT_EQ(metrics["run"]["groups"].get<int>(), 1);
   EXPECT_GE(metrics["run"]["per_group_forward_s"].get<double>(), 0.0);
 
