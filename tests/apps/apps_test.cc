@@ -7,40 +7,16 @@
 #include <fstream>
 #include <string>
 
+#include "tests/apps/app_test_util.h"
 #include <sys/wait.h>
 
 namespace {
 
 namespace fs = std::filesystem;
-
-struct RunResult {
-  int exit_code = -1;
-  std::string output;  // stdout and stderr together.
-};
-
-RunResult RunApp(const std::string& app, const std::string& args) {
-  const std::string command = std::string(SYMFM6D_APPS_DIR) + "/" + app + " " + args + " 2>&1";
-  RunResult result;
-  FILE* pipe = popen(command.c_str(), "r");
-  if (pipe == nullptr) return result;
-  char buffer[4096];
-  size_t n = 0;
-  while ((n = fread(buffer, 1, sizeof(buffer), pipe)) > 0) result.output.append(buffer, n);
-  const int status = pclose(pipe);
-  result.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return result;
-}
-
-nlohmann::json ReadJson(const fs::path& path) {
-  std::ifstream file(path);
-  return nlohmann::json::parse(file);
-}
-
-fs::path FreshDir(const std::string& name) {
-  const fs::path dir = fs::path(testing::TempDir()) / name;
-  fs::remove_all(dir);
-  return dir;
-}
+using symfm6d::apps::testing_util::FreshDir;
+using symfm6d::apps::testing_util::ReadJson;
+using symfm6d::apps::testing_util::RunApp;
+using symfm6d::apps::testing_util::RunResult;
 
 TEST(PoseDemo, WritesReportMetricsAndPoses) {
   const fs::path out = FreshDir("symfm6d_pose_demo");

@@ -10,48 +10,23 @@
 #include <fstream>
 #include <string>
 
+#include "tests/apps/app_test_util.h"
 #include <sys/wait.h>
 #include <unistd.h>
 
 namespace {
 
 namespace fs = std::filesystem;
-
-struct RunResult {
-  int exit_code = -1;
-  std::string output;
-};
-
-RunResult RunApp(const std::string& app, const std::string& args) {
-  const std::string command = std::string(SYMFM6D_APPS_DIR) + "/" + app + " " + args + " 2>&1";
-  RunResult result;
-  FILE* pipe = popen(command.c_str(), "r");
-  if (pipe == nullptr) return result;
-  char buffer[4096];
-  size_t n = 0;
-  while ((n = fread(buffer, 1, sizeof(buffer), pipe)) > 0) result.output.append(buffer, n);
-  const int status = pclose(pipe);
-  result.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return result;
-}
-
-nlohmann::json ReadJson(const fs::path& path) {
-  std::ifstream file(path);
-  return nlohmann::json::parse(file);
-}
+using symfm6d::apps::testing_util::FreshDir;
+using symfm6d::apps::testing_util::ReadJson;
+using symfm6d::apps::testing_util::RunApp;
+using symfm6d::apps::testing_util::RunResult;
 
 size_t CountLines(const fs::path& path) {
   std::ifstream file(path);
   size_t lines = 0;
   for (std::string line; std::getline(file, line);) lines += !line.empty();
   return lines;
-}
-
-fs::path FreshDir(const std::string& name) {
-  const fs::path dir = fs::path(testing::TempDir()) / name;
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  return dir;
 }
 
 const std::string kSource = SYMFM6D_SOURCE_DIR;
@@ -61,7 +36,7 @@ const std::string kTiny = "--config " + kSource +
                           "data.min_points=50 train.threads=1 eval.min_object_points=5 ";
 
 TEST(Pipeline, GenerateTrainResumeEvaluateInfer) {
-  const fs::path root = FreshDir("symfm6d_pipeline");
+  const fs::path root = FreshDir("symfm6d_pipeline", true);
   const std::string data = (root / "data").string();
   const std::string generate = "--config " + kSource +
                                "/configs/generate/main.yaml --objects 2,13,19 --objects-min 2 "
@@ -229,7 +204,7 @@ TEST(Pipeline, GenerateTrainResumeEvaluateInfer) {
 }
 
 TEST(Pipeline, ConfigTyposNameTheNearestKey) {
-  const fs::path run = FreshDir("symfm6d_typo");
+  const fs::path run = FreshDir("symfm6d_typo", true);
   const RunResult typo =
       RunApp("symfm6d_train", kTiny + "--set train.epoch=3 --run-dir " + (run / "r").string());
   EXPECT_EQ(typo.exit_code, 1);
@@ -238,7 +213,7 @@ TEST(Pipeline, ConfigTyposNameTheNearestKey) {
 }
 
 TEST(Pipeline, AMissingDatasetIsNamed) {
-  const fs::path run = FreshDir("symfm6d_missing");
+  const fs::path run = FreshDir("symfm6d_missing", true);
   const RunResult missing =
       RunApp("symfm6d_train", kTiny + "--set data.dataset=" + (run / "nowhere").string() +
                                   " --run-dir " + (run / "r").string());
@@ -250,7 +225,7 @@ TEST(Pipeline, AMissingDatasetIsNamed) {
 // SIGKILL at a random step, then --resume: the run ends exactly where an uninterrupted one does
 // (deterministic CPU mode: one thread, fixed seed), and no checkpoint is ever half-written.
 TEST(Pipeline, KilledTrainingResumesToTheSameResult) {
-  const fs::path root = FreshDir("symfm6d_sigkill");
+  const fs::path root = FreshDir("symfm6d_sigkill", true);
   const std::string data = (root / "data").string();
   ASSERT_EQ(RunApp("symfm6d_generate", "--config " + kSource +
                                            "/configs/generate/main.yaml --objects 2,13 "
