@@ -9,7 +9,7 @@ PACKAGES=(
   libeigen3-dev libopencv-dev libpcl-dev libnanoflann-dev
   libyaml-cpp-dev libspdlog-dev libfmt-dev libassimp-dev
   libgtest-dev libgmock-dev libbenchmark-dev
-  libgloo-dev libbullet-dev libmatio-dev nlohmann-json3-dev libcli11-dev
+  libgloo-dev libbullet-dev libmatio-dev zlib1g-dev nlohmann-json3-dev libcli11-dev
   python3-torch
 )
 

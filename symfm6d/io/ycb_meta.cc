@@ -11,9 +11,12 @@
 #include <fstream>
 #include <functional>
 #include <iterator>
+#include <limits>
 #include <memory>
 #include <mutex>
 #include <sstream>
+
+#include <zlib.h>
 
 namespace symfm6d::io {
 namespace {
@@ -235,10 +238,172 @@ std::vector<double> ColumnMajor(const Eigen::MatrixXd& m) {
   return std::vector<double>(m.data(), m.data() + m.size());  // Eigen is column-major.
 }
 
+// More inflated bytes than the compressed variables of any meta file hold (YCB-Video's largest
+// field, an optional 480×640 vertmap, inflates to a few MiB). A compressed element is inflated
+// here, bounded by this budget for the whole file, before matio sees it: matio inflates as much as
+// the stream holds and allocates what the inflated tags declare.
+constexpr size_t kMaxInflatedBytes = size_t{64} << 20;
+
+// Validates the structure of a MAT v5 file. The 8-byte tag (type, byte count) of every data
+// element and of the sub-elements of arrays (flags, dimensions, name, data; nested arrays of cells
+// and structs) is checked against the bytes that hold it, and so is the element count of cells
+// and structs (matio allocates one pointer per element before reading them): matio allocates what
+// a tag declares before reading, so one corrupt size would be a multi-GiB allocation.
+class Mat5Checker {
+ public:
+  Mat5Checker(const std::string& path, bool little) : path_(path), little_(little) {}
+
+  uint32_t U32(const unsigned char* b) const {
+    return little_ ? (uint32_t(b[0]) | uint32_t(b[1]) << 8 | uint32_t(b[2]) << 16 |
+                      uint32_t(b[3]) << 24)
+                   : (uint32_t(b[3]) | uint32_t(b[2]) << 8 | uint32_t(b[1]) << 16 |
+                      uint32_t(b[0]) << 24);
+  }
+
+  // The sub-elements of the array data[begin, end) of top-level element `element`.
+  void CheckArray(const unsigned char* data, size_t begin, size_t end, int element, int depth) {
+    SYMFM6D_CHECK(depth < 16, "meta file '", path_, "': corrupt MAT file (element ", element,
+                  " nests arrays too deeply)");
+    size_t at = begin;
+    int index = 0;  // Sub-element: 0 flags, 1 dimensions, 2 name, then class-specific parts.
+    int mat_class = 0;
+    uint64_t num_elements = 1;
+    uint32_t field_name_length = 0;
+    while (at + 8 <= end) {
+      const uint32_t tag = U32(data + at);
+      uint64_t size = 0;
+      size_t payload = at + 8;
+      if (tag >> 16 != 0) {  // Small data element: type, size <= 4 and data in 8 bytes.
+        size = tag >> 16;
+        payload = at + 4;
+        SYMFM6D_CHECK(size <= 4, "meta file '", path_, "': corrupt MAT file (element ", element,
+                      " at byte ", at, " has a small data element of ", size, " bytes)");
+      } else {
+        size = U32(data + at + 4);
+        SYMFM6D_CHECK(at + 8 + size <= end, "meta file '", path_, "': corrupt MAT file (element ",
+                      element, ": the part at byte ", at, " declares ", size,
+                      " bytes, more than the element holds)");
+      }
+      const uint32_t type = tag >> 16 != 0 ? (tag & 0xffff) : tag;
+      // matio reads the first three parts at fixed places: 8 bytes of flags (miUINT32), then the
+      // dimensions (miINT32), then the name (miINT8); a flags part of another size would make it
+      // read a dimensions tag out of the flags' data.
+      const bool layout_ok = index == 0 ? type == 6 && size == 8 && tag >> 16 == 0
+                             : index == 1
+                                 ? type == 5 && size % 4 == 0 && size >= 8 && tag >> 16 == 0
+                             : index == 2 ? type == 1
+                                          : true;
+      SYMFM6D_CHECK(layout_ok, "meta file '", path_, "': corrupt MAT file (element ", element,
+                    ": the ",
+                    index == 0   ? "array flags"
+                    : index == 1 ? "dimensions"
+                                 : "name",
+                    " part at byte ", at, " has type ", type, " and ", size, " bytes; expected ",
+                    index == 0   ? "miUINT32, 8 bytes"
+                    : index == 1 ? "miINT32, a multiple of 4 bytes, at least 8"
+                                 : "miINT8");
+      if (index == 0) mat_class = static_cast<int>(U32(data + payload) & 0xff);
+      if (index == 1) {  // Dimensions: int32 values.
+        for (uint64_t i = 0; i + 4 <= size; i += 4) {
+          const uint64_t d = U32(data + payload + i);
+          constexpr uint64_t kCap = uint64_t{1} << 40;  // Far more than any file holds.
+          num_elements = d == 0 || num_elements == 0 ? 0
+                         : d > kCap / num_elements   ? kCap
+                                                     : num_elements * d;
+        }
+        // Cells and structs: every element is a nested array of at least an 8-byte tag.
+        if (mat_class == 1 || mat_class == 2 || mat_class == 3) {
+          SYMFM6D_CHECK(num_elements <= (end - begin) / 8, "meta file '", path_,
+                        "': corrupt MAT file (element ", element,
+                        " declares a cell or struct "
+                        "array of ",
+                        num_elements, " elements, more than its ", end - begin, " bytes can hold)");
+        }
+      }
+      if ((mat_class == 2 || mat_class == 3) && index == (mat_class == 2 ? 3 : 4) && size >= 4) {
+        field_name_length = U32(data + payload);
+      }
+      if ((mat_class == 2 || mat_class == 3) && index == (mat_class == 2 ? 4 : 5) &&
+          field_name_length > 0) {
+        const uint64_t fields = size / field_name_length;
+        SYMFM6D_CHECK(fields == 0 || num_elements <= (end - begin) / 8 / fields, "meta file '",
+                      path_, "': corrupt MAT file (element ", element, " declares a struct of ",
+                      num_elements, " elements with ", fields, " fields, more than its ",
+                      end - begin, " bytes can hold)");
+      }
+      if (type == 14) CheckArray(data, payload, payload + size, element, depth + 1);
+      at = tag >> 16 != 0
+               ? at + 8
+               : static_cast<size_t>(std::min<uint64_t>(end, (at + 8 + size + 7) / 8 * 8));
+      ++index;
+    }
+    SYMFM6D_CHECK(begin == end || index >= 3, "meta file '", path_, "': corrupt MAT file (element ",
+                  element, ": an array of ", end - begin,
+                  " bytes without flags, dimensions and name)");
+  }
+
+  // A compressed element data[begin, end): inflated (within the file's budget) and checked as the
+  // array it holds.
+  void CheckCompressed(const unsigned char* data, size_t begin, size_t end, int element) {
+    std::vector<unsigned char> inflated = Inflate(data + begin, end - begin, element);
+    SYMFM6D_CHECK(inflated.size() >= 8, "meta file '", path_,
+                  "': corrupt MAT file (compressed "
+                  "element ",
+                  element, " inflates to ", inflated.size(), " bytes, no data element)");
+    const uint32_t type = U32(inflated.data());
+    const uint64_t size = U32(inflated.data() + 4);
+    SYMFM6D_CHECK(type == 14, "meta file '", path_, "': corrupt MAT file (compressed element ",
+                  element, " holds a data element of type ", type, ", expected an array)");
+    SYMFM6D_CHECK(8 + size <= inflated.size(), "meta file '", path_,
+                  "': corrupt MAT file (compressed element ", element, " declares an array of ",
+                  size, " bytes, its data inflates to ", inflated.size() - 8, ")");
+    CheckArray(inflated.data(), 8, 8 + size, element, 0);
+  }
+
+ private:
+  std::vector<unsigned char> Inflate(const unsigned char* in, size_t size, int element) {
+    z_stream stream{};
+    SYMFM6D_CHECK(inflateInit(&stream) == Z_OK, "meta file '", path_,
+                  "': cannot initialise zlib to inflate compressed element ", element);
+    std::vector<unsigned char> out;
+    stream.next_in = const_cast<unsigned char*>(in);
+    stream.avail_in = static_cast<uInt>(std::min<size_t>(size, std::numeric_limits<uInt>::max()));
+    int status = Z_OK;
+    while (status == Z_OK) {
+      const size_t chunk = std::max<size_t>(4096, out.size());
+      const size_t room = kMaxInflatedBytes - inflated_total_ - out.size();
+      if (room == 0) break;
+      const size_t old = out.size();
+      out.resize(old + std::min(chunk, room));
+      stream.next_out = out.data() + old;
+      stream.avail_out = static_cast<uInt>(out.size() - old);
+      status = inflate(&stream, Z_NO_FLUSH);
+      out.resize(out.size() - stream.avail_out);
+    }
+    inflateEnd(&stream);
+    SYMFM6D_CHECK(status == Z_STREAM_END || status == Z_OK, "meta file '", path_,
+                  "': corrupt MAT file (compressed element ", element,
+                  " is not a valid zlib stream: ", stream.msg != nullptr ? stream.msg : "truncated",
+                  ")");
+    SYMFM6D_CHECK(status == Z_STREAM_END, "meta file '", path_,
+                  "': corrupt MAT file (compressed element ", element, " inflates to more than ",
+                  kMaxInflatedBytes >> 20, " MiB",
+                  inflated_total_ > 0 ? " together with the elements before it" : "",
+                  "; a meta file holds a few KiB)");
+    inflated_total_ += out.size();
+    return out;
+  }
+
+  const std::string& path_;
+  bool little_;
+  size_t inflated_total_ = 0;
+};
+
 // A MAT v5 file is a 128-byte header and a sequence of top-level data elements, each an 8-byte tag
-// (type, byte count) and its data. matio silently stops at a truncated element, so a cut-off file
-// would lose its last fields without an error; this walks the tags and reports such a file. MAT
-// v7.3 (HDF5) files are left to matio.
+// (type, byte count) and its data: arrays (miMATRIX) or zlib-compressed arrays (miCOMPRESSED).
+// matio silently stops at a truncated element, so a cut-off file would lose its last fields
+// without an error; this walks the tags, reports such a file and checks every element's structure
+// (Mat5Checker). MAT v7.3 (HDF5) files are left to matio.
 void CheckMat5Complete(const std::string& path) {
   std::ifstream stream(path, std::ios::binary);
   SYMFM6D_CHECK(stream.good(), "meta file '", path, "' cannot be opened for reading");
@@ -257,51 +422,23 @@ void CheckMat5Complete(const std::string& path) {
                 "which is not supported)");
   const uint16_t version = little ? static_cast<uint16_t>(header[124] | header[125] << 8)
                                   : static_cast<uint16_t>(header[124] << 8 | header[125]);
-  if ((!little && !big) || version != 0x0100) return;  // Not v5 (v7.3 is 0x0200).
-  auto u32 = [&](size_t at) {
-    const unsigned char* b = bytes.data() + at;
-    return little ? (uint32_t(b[0]) | uint32_t(b[1]) << 8 | uint32_t(b[2]) << 16 |
-                     uint32_t(b[3]) << 24)
-                  : (uint32_t(b[3]) | uint32_t(b[2]) << 8 | uint32_t(b[1]) << 16 |
-                     uint32_t(b[0]) << 24);
-  };
-  // The sub-elements of an uncompressed array (flags, dimensions, name, data; nested arrays of
-  // cells and structs) must lie inside it: matio allocates what a tag declares before reading,
-  // so one corrupt size would be a multi-GiB allocation. Compressed arrays are inflated by
-  // matio, which stops at the end of the inflated data.
-  std::function<void(size_t, uint64_t, int, int)> check_array = [&](size_t begin, uint64_t end,
-                                                                    int element, int depth) {
-    SYMFM6D_CHECK(depth < 16, "meta file '", path, "': corrupt MAT file (element ", element,
-                  " nests arrays too deeply)");
-    size_t at = begin;
-    while (at + 8 <= end) {
-      const uint32_t tag = u32(at);
-      if (tag >> 16 != 0) {  // Small data element: type, size <= 4 and data in 8 bytes.
-        SYMFM6D_CHECK((tag >> 16) <= 4, "meta file '", path, "': corrupt MAT file (element ",
-                      element, " at byte ", at, " has a small data element of ", tag >> 16,
-                      " bytes)");
-        at += 8;
-        continue;
-      }
-      const uint64_t size = u32(at + 4);
-      SYMFM6D_CHECK(at + 8 + size <= end, "meta file '", path, "': corrupt MAT file (element ",
-                    element, ": the part at byte ", at, " declares ", size,
-                    " bytes, more than the element holds)");
-      if (tag == 14) check_array(at + 8, at + 8 + size, element, depth + 1);
-      at = static_cast<size_t>(std::min<uint64_t>(end, (at + 8 + size + 7) / 8 * 8));
-    }
-  };
+  if (version != 0x0100) return;  // Not v5 (v7.3 is 0x0200).
+  Mat5Checker checker(path, little);
   size_t offset = 128;
   int element = 0;
   while (offset + 8 <= bytes.size()) {
-    const uint32_t type = u32(offset);
-    const uint64_t count = u32(offset + 4);
+    const uint32_t type = checker.U32(bytes.data() + offset);
+    const uint64_t count = checker.U32(bytes.data() + offset + 4);
     SYMFM6D_CHECK(type == 14 || type == 15, "meta file '", path, "': corrupt MAT file (element ",
                   element, " at byte ", offset, " has type ", type, ")");
     const uint64_t end = offset + 8 + count;
     SYMFM6D_CHECK(end <= bytes.size(), "meta file '", path, "': truncated MAT file (element ",
                   element, " needs ", end, " bytes, the file has ", bytes.size(), ")");
-    if (type == 14) check_array(offset + 8, end, element, 0);
+    if (type == 14) {
+      checker.CheckArray(bytes.data(), offset + 8, end, element, 0);
+    } else {
+      checker.CheckCompressed(bytes.data(), offset + 8, end, element);
+    }
     offset = static_cast<size_t>(type == 14 ? (end + 7) / 8 * 8 : end);
     ++element;
   }

@@ -10,6 +10,7 @@
 
 #include "tests/io/io_test_util.h"
 #include "tests/testing/eigen_matchers.h"
+#include <zlib.h>
 
 namespace symfm6d::io {
 namespace {
@@ -22,6 +23,11 @@ using testing_util::WriteText;
 
 std::string Join(const std::string& dir, const std::string& name) {
   return (std::filesystem::path(dir) / name).string();
+}
+
+std::string ReadBytes(const std::string& path) {
+  std::ifstream stream(path, std::ios::binary);
+  return std::string((std::istreambuf_iterator<char>(stream)), std::istreambuf_iterator<char>());
 }
 
 YcbMeta ExampleMeta(int n) {
@@ -305,6 +311,167 @@ TEST(YcbMeta, CorruptSizesAreErrorsNotAllocations) {
   const std::string dims = Join(dir, "dims.mat");
   WriteText(dims, bytes);
   ExpectErrorWith([&] { ReadYcbMeta(dims); }, {dims, "corrupt MAT file", "declares"});
+
+  // The array flags part declaring 48 bytes instead of 8 (found by fuzz_ycb_meta: matio reads
+  // the dimensions tag 16 bytes in, here out of the flags' data: a 3 GiB allocation).
+  bytes = ReadBytes(good);
+  ASSERT_EQ(bytes[128 + 8], 6);
+  bytes[128 + 8 + 4] = 48;
+  const std::string flags = Join(dir, "flags.mat");
+  WriteText(flags, bytes);
+  ExpectErrorWith([&] { ReadYcbMeta(flags); }, {flags, "corrupt MAT file", "array flags"});
+}
+
+// Hand-made MAT v5 elements (little-endian) for malformed compressed files.
+void PutU32(std::string* out, uint32_t v) {
+  for (int i = 0; i < 4; ++i) out->push_back(static_cast<char>((v >> (8 * i)) & 0xff));
+}
+void PadTo8(std::string* out) {
+  while (out->size() % 8 != 0) out->push_back('\0');
+}
+// A miMATRIX element: flags (class), dimensions, name, then `rest` (data sub-elements).
+std::string MatrixElement(uint32_t mat_class,
+                          const std::vector<uint32_t>& dims,
+                          const std::string& name,
+                          const std::string& rest) {
+  std::string body;
+  PutU32(&body, 6), PutU32(&body, 8), PutU32(&body, mat_class), PutU32(&body, 0);
+  PutU32(&body, 5), PutU32(&body, static_cast<uint32_t>(4 * dims.size()));
+  for (uint32_t d : dims) PutU32(&body, d);
+  PadTo8(&body);
+  PutU32(&body, 1), PutU32(&body, static_cast<uint32_t>(name.size()));
+  body += name;
+  PadTo8(&body);
+  body += rest;
+  std::string element;
+  PutU32(&element, 14), PutU32(&element, static_cast<uint32_t>(body.size()));
+  return element + body;
+}
+// A miCOMPRESSED element holding `deflated` (a zlib stream, or anything for corrupt cases).
+std::string CompressedElement(const std::string& deflated) {
+  std::string element;
+  PutU32(&element, 15), PutU32(&element, static_cast<uint32_t>(deflated.size()));
+  return element + deflated;
+}
+// A zlib stream of `bytes` (Z_RLE: fast, and ~1000:1 on runs of zeros).
+std::string Deflate(const std::string& bytes) {
+  z_stream stream{};
+  EXPECT_EQ(deflateInit2(&stream, 9, Z_DEFLATED, 15, 9, Z_RLE), Z_OK);
+  std::string out(deflateBound(&stream, bytes.size()), '\0');
+  stream.next_in = reinterpret_cast<Bytef*>(const_cast<char*>(bytes.data()));
+  stream.avail_in = static_cast<uInt>(bytes.size());
+  stream.next_out = reinterpret_cast<Bytef*>(out.data());
+  stream.avail_out = static_cast<uInt>(out.size());
+  EXPECT_EQ(deflate(&stream, Z_FINISH), Z_STREAM_END);
+  out.resize(stream.total_out);
+  deflateEnd(&stream);
+  return out;
+}
+
+TEST(YcbMeta, CompressedFileWithAllFieldsReadsBack) {
+  const std::string path = Join(TestDir(), "all_z.mat");
+  YcbMeta meta = ExampleMeta(3);
+  meta.camera = geometry::YcbCameraK1();
+  meta.cam_from_world = Rigid3d::AxisAngle(Eigen::Vector3d(0, 1, 0), 0.5);
+  meta.center = Eigen::Matrix2Xd::Constant(2, 3, 320.5);
+  YcbMetaWriteOptions options;
+  options.compress = true;
+  WriteYcbMeta(path, meta, options);
+  const std::string bytes = ReadBytes(path);
+  ASSERT_GT(bytes.size(), 136u);
+  EXPECT_EQ(bytes[128], 15);  // The first element is compressed (miCOMPRESSED).
+  const YcbMeta read = ReadYcbMeta(path);
+  ExpectSamePoses(read, meta);
+  ASSERT_TRUE(read.camera && read.cam_from_world && read.center);
+  EXPECT_THAT(read.camera->K(), EigenNear(meta.camera->K(), 1e-12));
+  EXPECT_THAT(read.cam_from_world->ToMatrix4(), EigenNear(meta.cam_from_world->ToMatrix4(), 1e-12));
+  EXPECT_THAT(*read.center, EigenNear(*meta.center, 1e-12));
+}
+
+// Compressed (zlib) variables are inflated and checked before matio reads them: matio allocates
+// what the inflated tags declare, so a few hundred bytes could claim GiBs.
+TEST(YcbMeta, CompressedElementsAreCheckedBeforeMatioReadsThem) {
+  const std::string dir = TestDir();
+  const std::string good = Join(dir, "good_z.mat");
+  YcbMetaWriteOptions options;
+  options.compress = true;
+  WriteYcbMeta(good, ExampleMeta(2), options);
+  const std::string header = ReadBytes(good).substr(0, 128);
+  auto write = [&](const std::string& name, const std::string& elements) {
+    const std::string path = Join(dir, name);
+    WriteText(path, header + elements);
+    return path;
+  };
+
+  // A cell array 'poses' of 2^20 × 2^20 elements (matio: 8 TiB of pointers) in 100 bytes.
+  const std::string huge_cell =
+      write("huge_cell.mat",
+            CompressedElement(Deflate(MatrixElement(1, {1u << 20, 1u << 20}, "poses", ""))));
+  ASSERT_LT(std::filesystem::file_size(huge_cell), 300u);
+  ExpectErrorWith([&] { ReadYcbMeta(huge_cell); },
+                  {huge_cell, "corrupt MAT file", "element 0", "cell or struct", "1099511627776"});
+
+  // A struct of 2^16 × 2^16 elements with one field.
+  std::string fields;
+  PutU32(&fields, (4u << 16) | 5), PutU32(&fields, 8);  // Field name length 8 (small element).
+  PutU32(&fields, 1), PutU32(&fields, 8), fields += std::string("abcdefg\0", 8);
+  const std::string huge_struct =
+      write("huge_struct.mat",
+            CompressedElement(Deflate(MatrixElement(2, {1u << 16, 1u << 16}, "poses", fields))));
+  ExpectErrorWith([&] { ReadYcbMeta(huge_struct); },
+                  {huge_struct, "corrupt MAT file", "cell or struct"});
+
+  // A double array whose data sub-element declares 1.5 GiB inside a compressed element.
+  std::string data;
+  PutU32(&data, 9), PutU32(&data, 0x60000000u);
+  data += std::string(96, '\0');
+  const std::string huge_data =
+      write("huge_data.mat", CompressedElement(Deflate(MatrixElement(6, {3, 4}, "poses", data))));
+  ExpectErrorWith([&] { ReadYcbMeta(huge_data); },
+                  {huge_data, "corrupt MAT file", "declares 1610612736 bytes"});
+
+  // A double array declaring 3 × 4 × 2^30 values with 96 bytes of data.
+  std::string few;
+  PutU32(&few, 9), PutU32(&few, 96);
+  few += std::string(96, '\0');
+  std::string factor_data;
+  PutU32(&factor_data, 9), PutU32(&factor_data, 8);
+  const double factor = 10000;
+  factor_data += std::string(reinterpret_cast<const char*>(&factor), 8);
+  const std::string factor_element =
+      CompressedElement(Deflate(MatrixElement(6, {1, 1}, "factor_depth", factor_data)));
+  const std::string huge_dims =
+      write("huge_dims.mat", factor_element + CompressedElement(Deflate(MatrixElement(
+                                                  6, {3, 4, 1u << 30}, "poses", few))));
+  ExpectErrorWith([&] { ReadYcbMeta(huge_dims); }, {huge_dims, "'poses'", "declares more than"});
+
+  // The inflated array tag declares more bytes than the stream inflates to.
+  std::string short_array = MatrixElement(6, {3, 4}, "poses", few);
+  short_array[6] = '\x01';  // 64 KiB more than it holds.
+  const std::string overlong = write("overlong.mat", CompressedElement(Deflate(short_array)));
+  ExpectErrorWith([&] { ReadYcbMeta(overlong); }, {overlong, "corrupt MAT file", "inflates to"});
+
+  // A zlib bomb: 80 MiB of zeros (an array tag and its data) in about 80 KiB.
+  std::string bomb_array;
+  PutU32(&bomb_array, 14), PutU32(&bomb_array, 80u << 20);
+  bomb_array += std::string(80u << 20, '\0');
+  const std::string bomb = write("bomb.mat", CompressedElement(Deflate(bomb_array)));
+  bomb_array.clear();
+  bomb_array.shrink_to_fit();
+  ASSERT_LT(std::filesystem::file_size(bomb), 200u << 10);
+  ExpectErrorWith([&] { ReadYcbMeta(bomb); }, {bomb, "corrupt MAT file", "more than 64 MiB"});
+
+  // Not a zlib stream; a zlib stream cut off inside the element; a stream of another element type.
+  const std::string garbage = write("garbage.mat", CompressedElement(std::string(64, 'x')));
+  ExpectErrorWith([&] { ReadYcbMeta(garbage); }, {garbage, "not a valid zlib stream"});
+  const std::string stream = Deflate(MatrixElement(6, {3, 4}, "poses", few));
+  const std::string cut =
+      write("cut_stream.mat", CompressedElement(stream.substr(0, stream.size() / 2)));
+  ExpectErrorWith([&] { ReadYcbMeta(cut); }, {cut, "not a valid zlib stream", "truncated"});
+  std::string text_element;
+  PutU32(&text_element, 16), PutU32(&text_element, 8), text_element += "abcdefgh";
+  const std::string wrong_type = write("wrong_type.mat", CompressedElement(Deflate(text_element)));
+  ExpectErrorWith([&] { ReadYcbMeta(wrong_type); }, {wrong_type, "type 16", "expected an array"});
 }
 
 TEST(YcbMeta, NonNumericFieldIsAnError) {
