@@ -1,15 +1,15 @@
 // symfm6d_dataset: is my copy of a dataset sound, and what does a sample look like?
 //
 //   symfm6d_dataset check DIR [--format bop|ycbv|mvycb] [--split train] [--list FILE]
-//   symfm6d_dataset show DIR [--split train] [--scene 0] [--images 0,1,2] [--out sample.png]
-//       [--points-per-view 2048]
+//   symfm6d_dataset show DIR [--format bop|ycbv|mvycb] [--split train] [--scene 0]
+//       [--images 0,1,2] [--out sample.png] [--points-per-view 2048]
 //
 // check reads every frame a training or evaluation run would read and verifies what can be
 // verified: files present and decodable, image sizes agree, rotations orthonormal, object ids
 // known, each annotated pose projects the model onto the object's visible mask, depth present.
 // It prints a summary (scenes, frames, objects per class, visible fractions) and every problem
 // found, one line each naming the file; the exit code is 1 when there is a problem.
-// show (BOP) writes a PNG of one multi-view sample: each view with the sampled points coloured
+// show writes a PNG of one multi-view sample: each view with the sampled points coloured
 // by their class, and every object's keypoint targets and centre drawn in.
 #include "symfm6d/data/dataset.h"
 
@@ -17,14 +17,15 @@
 #include "symfm6d/core/logging.h"
 #include "symfm6d/core/progress.h"
 #include "symfm6d/core/text.h"
+#include "symfm6d/data/frame_source.h"
 #include "symfm6d/engine/visualize.h"
 #include "symfm6d/io/bop.h"
-#include "symfm6d/io/mvycb.h"
-#include "symfm6d/io/ycb.h"
+#include "symfm6d/io/dataset_format.h"
 
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include <algorithm>
 #include <filesystem>
 #include <map>
 #include <random>
@@ -57,19 +58,24 @@ struct Report {
   void Problem(const std::string& p) { problems.push_back(p); }
 };
 
-// Share of the visible mask's pixels inside the box of the projected model (grown by 3 px): a
-// wrong pose, a wrong model unit or a swapped mask leaves most of the mask outside.
+// Share of the visible mask's pixels inside the box of the projected model (grown by 3 px) of
+// any of `cam_from_objs` (several for a class label mask that covers every instance of the
+// class): a wrong pose, a wrong model unit or a swapped mask leaves most of the mask outside.
 double MaskInsideProjection(const cv::Mat& mask,
                             const geometry::PinholeCamera& camera,
-                            const geometry::Rigid3d& cam_from_obj,
+                            const std::vector<geometry::Rigid3d>& cam_from_objs,
                             const Eigen::Matrix3Xd& model_points) {
-  double u0 = 1e9, v0 = 1e9, u1 = -1e9, v1 = -1e9;
-  for (Eigen::Index i = 0; i < model_points.cols(); ++i) {
-    const Eigen::Vector3d p = cam_from_obj * Eigen::Vector3d(model_points.col(i));
-    if (p.z() <= 1e-6) continue;
-    const double u = camera.fx * p.x() / p.z() + camera.cx,
-                 v = camera.fy * p.y() / p.z() + camera.cy;
-    u0 = std::min(u0, u), u1 = std::max(u1, u), v0 = std::min(v0, v), v1 = std::max(v1, v);
+  std::vector<cv::Rect2d> boxes;
+  for (const geometry::Rigid3d& cam_from_obj : cam_from_objs) {
+    double u0 = 1e9, v0 = 1e9, u1 = -1e9, v1 = -1e9;
+    for (Eigen::Index i = 0; i < model_points.cols(); ++i) {
+      const Eigen::Vector3d p = cam_from_obj * Eigen::Vector3d(model_points.col(i));
+      if (p.z() <= 1e-6) continue;
+      const double u = camera.fx * p.x() / p.z() + camera.cx,
+                   v = camera.fy * p.y() / p.z() + camera.cy;
+      u0 = std::min(u0, u), u1 = std::max(u1, u), v0 = std::min(v0, v), v1 = std::max(v1, v);
+    }
+    boxes.emplace_back(u0 - 3, v0 - 3, u1 - u0 + 6, v1 - v0 + 6);
   }
   int64_t inside = 0, total = 0;
   for (int y = 0; y < mask.rows; ++y) {
@@ -77,7 +83,9 @@ double MaskInsideProjection(const cv::Mat& mask,
     for (int x = 0; x < mask.cols; ++x) {
       if (row[x] == 0) continue;
       ++total;
-      inside += x >= u0 - 3 && x <= u1 + 3 && y >= v0 - 3 && y <= v1 + 3;
+      inside += std::any_of(boxes.begin(), boxes.end(), [&](const cv::Rect2d& box) {
+        return x >= box.x && x <= box.x + box.width && y >= box.y && y <= box.y + box.height;
+      });
     }
   }
   return total > 0 ? static_cast<double>(inside) / static_cast<double>(total) : 1.0;
@@ -130,7 +138,7 @@ void CheckBop(const DatasetFlags& flags, Report& report) {
             report.visib_sum[id] += visib;
             if (g >= frame.masks_visib.size() || frame.masks_visib[g].empty()) continue;
             const double share =
-                MaskInsideProjection(frame.masks_visib[g], frame.camera, image.gt[g].cam_from_obj,
+                MaskInsideProjection(frame.masks_visib[g], frame.camera, {image.gt[g].cam_from_obj},
                                      models.at(id).model_points);
             if (share < 0.9) {
               char line[160];
@@ -151,87 +159,82 @@ void CheckBop(const DatasetFlags& flags, Report& report) {
   }
 }
 
-void CheckYcb(const DatasetFlags& flags, Report& report) {
-  std::vector<std::string> items;
+// YCB-Video and MV-YCB through data::FrameSource: every frame of the split (ycbv: of the list,
+// or every frame under data/ and data_syn/; mvycb: of image_sets/{split}.txt, or of every
+// image_sets/*.txt).
+void CheckFrames(const DatasetFlags& flags, io::DatasetFormat format, Report& report) {
+  const data::ObjectModels models = data::LoadObjectModels(format, flags.dir);
+  std::vector<std::string> splits;
   if (!flags.list.empty()) {
-    items = io::ReadYcbItemList(flags.list);
+    splits.push_back(flags.list);
+  } else if (!flags.split.empty() || format == io::DatasetFormat::kYcbv) {
+    splits.push_back(flags.split);
   } else {
-    // Every data/XXXX/YYYYYY-color.png.
-    const fs::path data = fs::path(flags.dir) / "data";
-    SYMFM6D_CHECK(fs::is_directory(data), flags.dir, ": no data/ folder (give --list FILE)");
-    for (const auto& video : fs::directory_iterator(data)) {
-      if (!video.is_directory()) continue;
-      for (const auto& f : fs::directory_iterator(video.path())) {
-        const std::string name = f.path().filename().string();
-        const size_t cut = name.find("-color.png");
-        if (cut != std::string::npos)
-          items.push_back("data/" + video.path().filename().string() + "/" + name.substr(0, cut));
-      }
+    const fs::path sets = fs::path(flags.dir) / "image_sets";
+    SYMFM6D_CHECK(fs::is_directory(sets), flags.dir, ": no image_sets/ folder (give --split)");
+    for (const auto& entry : fs::directory_iterator(sets)) {
+      if (entry.path().extension() == ".txt") splits.push_back(entry.path().stem().string());
     }
-    std::sort(items.begin(), items.end());
+    std::sort(splits.begin(), splits.end());
   }
-  std::set<std::string> videos;
-  io::YcbReadOptions options;
-  options.num_classes = 21;
-  core::ProgressBar bar(std::max<int64_t>(1, static_cast<int64_t>(items.size())), "check", "frame");
-  for (const std::string& item : items) {
-    ++report.frames;
-    videos.insert(item.substr(0, item.rfind('/')));
-    try {
-      const io::YcbFrame frame = io::ReadYcbFrame(flags.dir, item, options);
-      if (cv::countNonZero(frame.depth > 0) == 0)
-        report.Problem(io::YcbItemPrefix(flags.dir, item) + "-depth.png: depth is all zero");
-      for (size_t k = 0; k < frame.meta.cls_indexes.size(); ++k) {
-        const int id = frame.meta.cls_indexes[k];
-        ++report.instances[id];
-        const int pixels = cv::countNonZero(frame.label == id);
-        report.visib_sum[id] += pixels > 0 ? 1.0 : 0.0;
-      }
-    } catch (const std::exception& e) {
-      report.Problem(e.what());
-    }
-    bar.Update(1);
-  }
-  bar.Finish();
-  report.scenes = static_cast<int64_t>(videos.size());
-}
-
-void CheckMvYcb(const DatasetFlags& flags, Report& report) {
-  const io::MvYcbDataset dataset(flags.dir);
-  const std::vector<int> sequences = dataset.ReadSplit(flags.split.empty() ? "test" : flags.split);
-  core::ProgressBar bar(std::max<int64_t>(1, static_cast<int64_t>(sequences.size())), "check",
-                        "sequence");
-  for (int sequence : sequences) {
-    ++report.scenes;
-    for (int frame_id : io::MvYcbViewGroups(3, 1)[0]) {
-      ++report.frames;
-      try {
-        const io::MvYcbFrame frame = dataset.ReadFrame(sequence, frame_id);
-        if (cv::countNonZero(frame.depth > 0) == 0)
-          report.Problem(dataset.DepthPath(sequence, frame_id) + ": depth is all zero");
-        for (const io::MvYcbObject& object : frame.pose.objects) {
-          ++report.instances[object.cls_id];
-          report.visib_sum[object.cls_id] += cv::countNonZero(frame.label == object.cls_id) > 0;
+  for (const std::string& split : splits) {
+    const std::shared_ptr<const data::FrameSource> source =
+        data::OpenFrameSource(format, flags.dir, split);
+    const std::vector<int> scene_ids = source->SceneIds();
+    core::ProgressBar bar(std::max<int64_t>(1, static_cast<int64_t>(scene_ids.size())),
+                          "check " + (split.empty() ? std::string("all") : split), "scene");
+    for (const int scene_id : scene_ids) {
+      ++report.scenes;
+      for (const int image_id : source->ImageIds(scene_id, false)) {
+        ++report.frames;
+        try {
+          const data::SourceFrame frame = source->ReadFrame(scene_id, image_id);
+          if (cv::countNonZero(frame.depth > 0) == 0)
+            report.Problem(frame.where + ": depth is all zero");
+          for (size_t k = 0; k < frame.objects.size(); ++k) {
+            const data::FrameObject& object = frame.objects[k];
+            ++report.instances[object.obj_id];
+            const bool visible = cv::countNonZero(object.mask_visib) > 0;
+            report.visib_sum[object.obj_id] += visible ? 1.0 : 0.0;
+            const auto model = models.find(object.obj_id);
+            if (model == models.end()) {
+              report.Problem(frame.where + ": object " + std::to_string(k) + " has class id " +
+                             std::to_string(object.obj_id) + ", which has no object model");
+              continue;
+            }
+            if (!visible) continue;
+            // Class label masks cover every instance of the class.
+            std::vector<geometry::Rigid3d> poses;
+            for (const data::FrameObject& other : frame.objects) {
+              if (other.obj_id == object.obj_id) poses.push_back(other.cam_from_obj);
+            }
+            const double share = MaskInsideProjection(object.mask_visib, frame.camera, poses,
+                                                      model->second.model_points);
+            if (share < 0.9) {
+              char line[200];
+              std::snprintf(line, sizeof(line),
+                            ": object %zu (class %d): only %.0f %% of its labelled pixels lie "
+                            "where the annotated pose projects the model",
+                            k, object.obj_id, 100 * share);
+              report.Problem(frame.where + line);
+            }
+          }
+        } catch (const std::exception& e) {
+          report.Problem(e.what());
         }
-      } catch (const std::exception& e) {
-        report.Problem(e.what());
       }
+      bar.Update(1);
     }
-    bar.Update(1);
+    bar.Finish();
   }
-  bar.Finish();
 }
 
 int RunCheck(const DatasetFlags& flags) {
   Report report;
-  if (flags.format == "bop") {
+  if (io::ParseDatasetFormat(flags.format, "--format") == io::DatasetFormat::kBop) {
     CheckBop(flags, report);
-  } else if (flags.format == "ycbv") {
-    CheckYcb(flags, report);
-  } else if (flags.format == "mvycb") {
-    CheckMvYcb(flags, report);
   } else {
-    SYMFM6D_THROW("--format must be bop, ycbv or mvycb, got '", flags.format, "'");
+    CheckFrames(flags, io::ParseDatasetFormat(flags.format, "--format"), report);
   }
   std::printf("%s (%s): %lld scenes, %lld frames\n", flags.dir.c_str(), flags.format.c_str(),
               static_cast<long long>(report.scenes), static_cast<long long>(report.frames));
@@ -254,6 +257,7 @@ int RunCheck(const DatasetFlags& flags) {
 
 void RunShow(const CommonFlags& common, const DatasetFlags& flags) {
   data::DatasetOptions options;
+  options.format = io::ParseDatasetFormat(flags.format, "--format");
   options.dataset_dir = flags.dir;
   options.split = flags.split.empty() ? "train" : flags.split;
   options.scene_ids = {flags.scene};
@@ -261,7 +265,7 @@ void RunShow(const CommonFlags& common, const DatasetFlags& flags) {
   options.sample.sampling.points_per_view = flags.points_per_view;
   options.sample.sampling.min_points = 1;
   options.seed = common.seed;
-  const data::MultiViewDataset dataset(options, data::LoadBopObjectModels(flags.dir));
+  const data::MultiViewDataset dataset(options, data::LoadObjectModels(options.format, flags.dir));
   data::ViewGroup group{flags.scene, {}};
   for (const std::string& id : core::SplitList(flags.images))
     group.image_ids.push_back(std::stoi(id));
@@ -329,12 +333,15 @@ int main(int argc, char** argv) {
   CLI::App* check = app.add_subcommand("check", "verify every frame a run would read");
   check->add_option("dir", flags.dir, "dataset root")->required();
   check->add_option("--format", flags.format, "bop, ycbv or mvycb")->capture_default_str();
-  check->add_option("--split", flags.split, "one split (default: every split; mvycb: test)");
-  check->add_option("--list", flags.list, "ycbv: an image-set list (default: every frame)");
+  check->add_option("--split", flags.split,
+                    "one split (default: every split; ycbv: every frame under data/ and "
+                    "data_syn/)");
+  check->add_option("--list", flags.list, "ycbv: an image-set list file");
   check->add_option("--max-problems", flags.max_problems, "problems printed")
       ->capture_default_str();
-  CLI::App* show = app.add_subcommand("show", "draw one multi-view sample (BOP) to a PNG");
-  show->add_option("dir", flags.dir, "BOP dataset root")->required();
+  CLI::App* show = app.add_subcommand("show", "draw one multi-view sample to a PNG");
+  show->add_option("dir", flags.dir, "dataset root")->required();
+  show->add_option("--format", flags.format, "bop, ycbv or mvycb")->capture_default_str();
   show->add_option("--split", flags.split, "split (default train)");
   show->add_option("--scene", flags.scene, "scene id")->capture_default_str();
   show->add_option("--images", flags.images, "image ids, view 0 first")->capture_default_str();

@@ -12,6 +12,7 @@
 #include "symfm6d/core/check.h"
 #include "symfm6d/core/logging.h"
 #include "symfm6d/core/timer.h"
+#include "symfm6d/data/frame_source.h"
 #include "symfm6d/engine/checkpoint.h"
 #include "symfm6d/engine/evaluator.h"
 #include "symfm6d/engine/experiment.h"
@@ -151,7 +152,8 @@ void RunModelEval(const CommonFlags& common, const EvalFlags& flags) {
                          engine::ArchitectureString(config.model));
   model->to(device);
   const data::ObjectModels models =
-      data::LoadBopObjectModels(config.data.dataset, config.data.objects);
+      data::LoadObjectModels(io::ParseDatasetFormat(config.data.format, "data.format"),
+                             config.data.dataset, config.data.objects);
   auto dataset = std::make_shared<const data::MultiViewDataset>(
       config.DatasetOptionsFor(split, false, common.seed), models);
   fs::create_directories(flags.out);

@@ -1,23 +1,29 @@
-// symfm6d_generate: synthetic multi-view RGB-D scenes of the built-in objects, in BOP format.
+// symfm6d_generate: synthetic multi-view RGB-D scenes of the built-in objects, in BOP format or
+// in the layouts of YCB-Video and MV-YCB SymMovCam.
 //
 //   symfm6d_generate --out data/mv_fixcam --scenes 100 --seed 0 --rig fixcam|wigglecam|symmovcam
 //       [--config configs/generate/default.yaml] [--width 640 --height 480]
 //       [--objects-min 8 --objects-max 16] [--view-sets 1] [--threads 2] [--depth-noise]
-//       [--objects 1,2,13] [--split train]
+//       [--objects 1,2,13] [--split train] [--format bop|ycbv|mvycb] [--first-scene 0]
 //
-// Writes OUT/models/ (PLY in mm, models_info.json with the exact symmetries), OUT/camera.json,
-// OUT/{split}/{scene:06d}/ (see symfm6d/render/bop_writer.h), OUT/preview.png (RGB, coloured
-// depth and instance labels of every view of scene 0) and OUT/generate_info.json. Scenes already
-// on disk are kept, so an interrupted run continues where it stopped; scene i is generated from
-// core::DeriveSeed(seed, i), whatever the thread count or the order.
+// bop (default): OUT/models/ (PLY in mm, models_info.json with the exact symmetries),
+// OUT/camera.json, OUT/{split}/{scene:06d}/ (symfm6d/render/bop_writer.h).
+// ycbv / mvycb: one video / sequence per scene plus the class lists, keypoint files, models and
+// split lists of those layouts (symfm6d/render/ycb_writer.h); mvycb uses the SymMovCam camera.
+// Always OUT/preview.png (RGB, coloured depth and instance labels of every view of the first
+// scene) and OUT/generate_info.json. Scenes already on disk are kept, so an interrupted run
+// continues where it stopped; scene i is generated from core::DeriveSeed(seed, i), whatever the
+// thread count or the order.
 #include "symfm6d/core/check.h"
 #include "symfm6d/core/logging.h"
 #include "symfm6d/core/progress.h"
 #include "symfm6d/core/random.h"
 #include "symfm6d/core/text.h"
 #include "symfm6d/core/timer.h"
+#include "symfm6d/io/mvycb.h"
 #include "symfm6d/render/bop_writer.h"
 #include "symfm6d/render/generator.h"
+#include "symfm6d/render/ycb_writer.h"
 
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
@@ -41,6 +47,8 @@ struct GenerateFlags {
   std::string config;
   std::string split = "train";
   int scenes = 10;
+  int first_scene = 0;
+  std::string format = "bop";
   std::string rig = "fixcam";
   int width = 640, height = 480;
   int objects_min = 8, objects_max = 16;
@@ -67,6 +75,24 @@ void RunGenerate(const CommonFlags& common, const GenerateFlags& flags, const CL
   if (given("--objects-max")) options.placement.objects_max = flags.objects_max;
   if (given("--view-sets")) options.view_sets = flags.view_sets;
   if (app.count("--depth-noise") > 0) options.noise.enabled = true;
+  const io::DatasetFormat format = io::ParseDatasetFormat(flags.format, "--format");
+  SYMFM6D_CHECK(flags.first_scene >= 0, "--first-scene must be >= 0, got ", flags.first_scene);
+  if (format == io::DatasetFormat::kYcbv) {
+    SYMFM6D_CHECK(flags.first_scene + flags.scenes <= 10000,
+                  "--format ycbv numbers videos 0000-9999; --first-scene + --scenes is ",
+                  flags.first_scene + flags.scenes);
+  }
+  if (format == io::DatasetFormat::kMvYcb) {
+    // MV-YCB's readers assume the SymMovCam camera.
+    const geometry::PinholeCamera camera = io::SymMovCamCamera();
+    SYMFM6D_CHECK(options.width == camera.width && options.height == camera.height,
+                  "--format mvycb needs 640x480 images (the SymMovCam camera), got ", options.width,
+                  "x", options.height);
+    if (options.fx == 0) {
+      options.fx = camera.fx, options.fy = camera.fy, options.cx = camera.cx,
+      options.cy = camera.cy;
+    }
+  }
   options.Check();
   render::BopWriteOptions write_options;
   write_options.png_compression = flags.png_compression;
@@ -98,20 +124,34 @@ void RunGenerate(const CommonFlags& common, const GenerateFlags& flags, const CL
   const render::SceneAssets assets = render::MakeSceneAssets(options, common.seed);
   namespace fs = std::filesystem;
   fs::create_directories(flags.out);
-  if (!fs::exists(fs::path(flags.out) / "models" / "models_info.json")) {
-    render::WriteBopModels(flags.out, catalogue);
+  render::YcbWriteOptions ycb_options;
+  ycb_options.png_compression = flags.png_compression;
+  ycb_options.Check();
+  if (format == io::DatasetFormat::kBop) {
+    if (!fs::exists(fs::path(flags.out) / "models" / "models_info.json")) {
+      render::WriteBopModels(flags.out, catalogue);
+    }
+    render::WriteBopCameraJson(flags.out, options.Camera(), write_options.depth_scale);
+  } else if (format == io::DatasetFormat::kYcbv) {
+    render::WriteYcbDatasetFiles(flags.out, catalogue, ycb_options);
+  } else {
+    render::WriteMvYcbDatasetFiles(flags.out, catalogue, ycb_options);
   }
-  render::WriteBopCameraJson(flags.out, options.Camera(), write_options.depth_scale);
-  const int stale = render::RemoveStaleSceneTemporaries(flags.out, flags.split);
+  const int stale = render::RemoveStaleFormatTemporaries(format, flags.out, flags.split);
   if (stale > 0)
     SYMFM6D_LOG_WARNING("removed {} half-written scene(s) of an interrupted run", stale);
-  SYMFM6D_LOG_INFO("{} objects, rig {}, {}x{}, setup {:.1f} s", catalogue.size(),
+  SYMFM6D_LOG_INFO("{} objects, rig {}, {}x{}, format {}, setup {:.1f} s", catalogue.size(),
                    render::RigTypeName(options.rig.type), options.width, options.height,
-                   setup_timer.ElapsedSeconds());
+                   io::DatasetFormatName(format), setup_timer.ElapsedSeconds());
 
-  std::vector<int> todo;
-  for (int i = 0; i < flags.scenes; ++i) {
-    if (!render::BopSceneExists(flags.out, flags.split, i)) todo.push_back(i);
+  std::vector<int> scene_ids, todo;
+  for (int i = flags.first_scene; i < flags.first_scene + flags.scenes; ++i) {
+    scene_ids.push_back(i);
+    std::error_code exists_error;
+    if (!fs::is_directory(render::FormatSceneDir(format, flags.out, flags.split, i),
+                          exists_error)) {
+      todo.push_back(i);
+    }
   }
   if (todo.size() < static_cast<size_t>(flags.scenes)) {
     SYMFM6D_LOG_INFO("{} of {} scenes already written; continuing", flags.scenes - todo.size(),
@@ -121,6 +161,7 @@ void RunGenerate(const CommonFlags& common, const GenerateFlags& flags, const CL
   std::atomic<size_t> next{0};
   std::atomic<int64_t> views_done{0};
   std::atomic<int64_t> objects_done{0};
+  double lost_depth_sum = 0;  // MV-YCB: share of depth pixels beyond its range, summed.
   std::mutex error_mutex;
   std::exception_ptr error;
   std::atomic<bool> failed{false};
@@ -130,7 +171,7 @@ void RunGenerate(const CommonFlags& common, const GenerateFlags& flags, const CL
                         "scene");
   core::Timer timer;
   auto worker = [&] {
-    double my_generate = 0, my_write = 0;
+    double my_generate = 0, my_write = 0, my_lost = 0;
     while (!failed) {
       const size_t k = next++;
       if (k >= todo.size()) break;
@@ -141,8 +182,16 @@ void RunGenerate(const CommonFlags& common, const GenerateFlags& flags, const CL
             catalogue, assets, options, core::DeriveSeed(common.seed, scene_id));
         my_generate += step.ElapsedSeconds();
         step.Restart();
-        render::WriteBopScene(flags.out, flags.split, scene_id, scene, write_options);
+        double lost = 0;
+        if (format == io::DatasetFormat::kBop) {
+          render::WriteBopScene(flags.out, flags.split, scene_id, scene, write_options);
+        } else if (format == io::DatasetFormat::kYcbv) {
+          render::WriteYcbVideo(flags.out, scene_id, scene, ycb_options);
+        } else {
+          lost = render::WriteMvYcbSequence(flags.out, scene_id, scene, catalogue, ycb_options);
+        }
         my_write += step.ElapsedSeconds();
+        my_lost += lost;
         views_done += static_cast<int64_t>(scene.views.size());
         objects_done += static_cast<int64_t>(scene.objects.size());
       } catch (...) {
@@ -156,6 +205,7 @@ void RunGenerate(const CommonFlags& common, const GenerateFlags& flags, const CL
     std::lock_guard<std::mutex> lock(time_mutex);
     generate_s += my_generate;
     write_s += my_write;
+    lost_depth_sum += my_lost;
   };
   std::vector<std::thread> pool;
   for (int t = 0; t < threads; ++t) pool.emplace_back(worker);
@@ -164,10 +214,22 @@ void RunGenerate(const CommonFlags& common, const GenerateFlags& flags, const CL
   bar.Finish();
   if (error) std::rethrow_exception(error);
   const double elapsed = timer.ElapsedSeconds();
+  if (format == io::DatasetFormat::kYcbv)
+    render::WriteYcbItemList(flags.out, flags.split, scene_ids);
+  if (format == io::DatasetFormat::kMvYcb) {
+    render::WriteMvYcbSplit(flags.out, flags.split, scene_ids);
+    if (!todo.empty() && lost_depth_sum / static_cast<double>(todo.size()) > 0.01) {
+      SYMFM6D_LOG_WARNING(
+          "MV-YCB depth stores at most ~1 m (65536 units per metre): {:.1f} % of the depth "
+          "pixels were further and are written as missing; bring the cameras closer (rig "
+          "min_distance_m / max_distance_m)",
+          100 * lost_depth_sum / static_cast<double>(todo.size()));
+    }
+  }
 
   // The preview sheet of scene 0 (regenerated in memory: generation is deterministic).
-  const render::SyntheticScene first =
-      render::GenerateScene(catalogue, assets, options, core::DeriveSeed(common.seed, 0));
+  const render::SyntheticScene first = render::GenerateScene(
+      catalogue, assets, options, core::DeriveSeed(common.seed, flags.first_scene));
   cv::Mat preview_bgr;
   cv::cvtColor(render::MakePreviewSheet(first), preview_bgr, cv::COLOR_RGB2BGR);
   const std::string preview_path = (fs::path(flags.out) / "preview.png").string();
@@ -185,6 +247,8 @@ void RunGenerate(const CommonFlags& common, const GenerateFlags& flags, const CL
   SYMFM6D_LOG_INFO("{}", line);
   std::printf("%s\n", line);
   const nlohmann::json info = {{"scenes", flags.scenes},
+                               {"first_scene", flags.first_scene},
+                               {"format", io::DatasetFormatName(format)},
                                {"split", flags.split},
                                {"seed", common.seed},
                                {"rig", render::RigTypeName(options.rig.type)},
@@ -206,7 +270,8 @@ void RunGenerate(const CommonFlags& common, const GenerateFlags& flags, const CL
 int main(int argc, char** argv) {
   using namespace symfm6d::apps;
   CLI::App app(
-      "symfm6d_generate: synthetic multi-view scenes of the built-in objects (BOP format)");
+      "symfm6d_generate: synthetic multi-view scenes of the built-in objects (BOP, YCB-Video or "
+      "MV-YCB layout)");
   CommonFlags common;
   GenerateFlags flags;
   common.Add(&app);
@@ -214,7 +279,15 @@ int main(int argc, char** argv) {
   app.add_option("--config", flags.config,
                  "YAML scene options (configs/generate/default.yaml); flags override it");
   app.add_option("--scenes", flags.scenes, "number of scenes (ids 0..N-1)")->capture_default_str();
-  app.add_option("--split", flags.split, "split folder")->capture_default_str();
+  app.add_option("--split", flags.split,
+                 "split (bop: folder; ycbv: dataset_config/{split}_data_list.txt; mvycb: "
+                 "image_sets/{split}.txt)")
+      ->capture_default_str();
+  app.add_option("--format", flags.format, "output layout: bop, ycbv or mvycb")
+      ->capture_default_str();
+  app.add_option("--first-scene", flags.first_scene,
+                 "id of the first scene (ids first..first+N-1; give each split its own range)")
+      ->capture_default_str();
   app.add_option("--rig", flags.rig, "fixcam, wigglecam or symmovcam")->capture_default_str();
   app.add_option("--width", flags.width, "image width, pixels")->capture_default_str();
   app.add_option("--height", flags.height, "image height, pixels")->capture_default_str();

@@ -16,6 +16,7 @@
 #include "symfm6d/core/logging.h"
 #include "symfm6d/core/text.h"
 #include "symfm6d/core/timer.h"
+#include "symfm6d/data/frame_source.h"
 #include "symfm6d/engine/checkpoint.h"
 #include "symfm6d/engine/evaluator.h"
 #include "symfm6d/engine/experiment.h"
@@ -160,7 +161,13 @@ void RunInfer(const CommonFlags& common, const InferFlags& flags) {
   const torch::Device device = tensor::ParseDevice(common.device);
   if (config.threads > 0) torch::set_num_threads(config.threads);
   tensor::SeedEverything(common.seed);
-  const data::ObjectModels models = data::LoadBopObjectModels(models_dir, config.data.objects);
+  // --models and --dataset name BOP datasets; otherwise the config's dataset in its format.
+  const io::DatasetFormat models_format =
+      flags.models.empty() && flags.dataset.empty()
+          ? io::ParseDatasetFormat(config.data.format, "data.format")
+          : io::DatasetFormat::kBop;
+  const data::ObjectModels models =
+      data::LoadObjectModels(models_format, models_dir, config.data.objects);
   models::PoseNet model = models::CreateModel(config.model.model, config.model.options);
   engine::LoadCheckpoint(flags.checkpoint, *model, nullptr, nullptr,
                          engine::ArchitectureString(config.model));

@@ -11,6 +11,7 @@
 #include "symfm6d/core/logging.h"
 #include "symfm6d/core/random.h"
 #include "symfm6d/core/timer.h"
+#include "symfm6d/data/frame_source.h"
 #include "symfm6d/engine/checkpoint.h"
 #include "symfm6d/engine/data_source.h"
 #include "symfm6d/engine/evaluator.h"
@@ -63,7 +64,8 @@ void RunTrain(const CommonFlags& common, const TrainFlags& flags) {
 
   core::Timer timer;
   data::ObjectModels object_models =
-      data::LoadBopObjectModels(config.data.dataset, config.data.objects);
+      data::LoadObjectModels(io::ParseDatasetFormat(config.data.format, "data.format"),
+                             config.data.dataset, config.data.objects);
   for (const auto& [id, model] : object_models) {
     SYMFM6D_CHECK(id < config.model.options.n_classes(), config.data.dataset, "/models: object id ",
                   id, " needs model.n_classes > ", id, " (it is ", config.model.options.n_classes(),
@@ -72,7 +74,8 @@ void RunTrain(const CommonFlags& common, const TrainFlags& flags) {
   auto train_set = std::make_shared<const data::MultiViewDataset>(
       config.DatasetOptionsFor(config.data.train_split, true, common.seed), object_models);
   std::shared_ptr<const data::MultiViewDataset> val_set;
-  if (fs::is_directory(fs::path(config.data.dataset) / config.data.val_split)) {
+  if (data::SplitExists(io::ParseDatasetFormat(config.data.format, "data.format"),
+                        config.data.dataset, config.data.val_split)) {
     val_set = std::make_shared<const data::MultiViewDataset>(
         config.DatasetOptionsFor(config.data.val_split, false, common.seed), object_models);
   } else {

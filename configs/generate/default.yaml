@@ -4,6 +4,10 @@
 # at the origin.
 width: 640                # image size; intrinsics are YCB-Video's K1 scaled to it
 height: 480
+fx: 0                     # intrinsics in pixels; all 0: YCB-Video's K1 scaled to width x height
+fy: 0                     # (MV-YCB output: 497.7778, 497.7778, 320, 240 at 640x480)
+cx: 0
+cy: 0
 view_sets: 1              # rig poses per object placement (views per scene = sets x cameras)
 visib_delta_m: 0.005      # BOP visibility tolerance (bop19 rule; 5 mm as for PBR data)
 silhouette_margin: -1     # canvas pixels past each border for px_count_all/bbox_obj (-1: image size)

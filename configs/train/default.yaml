@@ -7,7 +7,9 @@
 model: ../model/paper.yaml    # a model config file (relative to this file) or an inline mapping
 
 data:
-  dataset: ""                 # BOP dataset root: models/ (models_info.json, obj_*.ply) and splits
+  dataset: ""                 # dataset root; BOP: models/ (models_info.json, obj_*.ply) and splits
+  format: bop                 # bop | ycbv (YCB-Video layout; splits are dataset_config/{split}_data_list.txt)
+                              # | mvycb (MV-YCB SymMovCam; splits are image_sets/{split}.txt)
   train_split: train
   val_split: val              # validated after every epoch when the folder exists
   test_split: test            # symfm6d_eval's default split

@@ -3,6 +3,7 @@
 #include "symfm6d/core/check.h"
 #include "symfm6d/core/file_io.h"
 #include "symfm6d/core/random.h"
+#include "symfm6d/data/frame_source.h"
 #include "symfm6d/io/image_io.h"
 #include "symfm6d/mesh/keypoints.h"
 #include "symfm6d/mesh/mesh.h"
@@ -179,16 +180,18 @@ geometry::Rigid3d PerturbCamera(const geometry::Rigid3d& world_from_cam,
   return world_from_cam * delta;
 }
 
-// For each gt of view v, the index into view 0's gt list of the same physical object, or −1.
-// Generator data annotates every object in every view in the same order: then the position
-// matches. Otherwise (real BOP data) objects are matched by obj_id; several instances of one
-// obj_id are told apart by their world positions (world_from_cam · cam_from_obj translation) when
-// both views have camera poses, else by their order among that obj_id's instances.
-std::vector<int> MatchGts(const io::BopImage& view0, const io::BopImage& view) {
-  const size_t n0 = view0.gt.size(), n = view.gt.size();
+// For each object of view v, the index into view 0's objects of the same physical object, or
+// −1. Generator data annotates every object in every view in the same order: then the position
+// matches. Otherwise (real data) objects are matched by obj_id; several instances of one obj_id
+// are told apart by their world positions (world_from_cam · cam_from_obj translation) when both
+// views have camera poses, else by their order among that obj_id's instances.
+std::vector<int> MatchObjects(const SourceFrame& view0, const SourceFrame& view) {
+  const size_t n0 = view0.objects.size(), n = view.objects.size();
   std::vector<int> match(n, -1);
   bool same_order = n0 == n;
-  for (size_t k = 0; same_order && k < n; ++k) same_order = view0.gt[k].obj_id == view.gt[k].obj_id;
+  for (size_t k = 0; same_order && k < n; ++k) {
+    same_order = view0.objects[k].obj_id == view.objects[k].obj_id;
+  }
   if (same_order) {
     for (size_t k = 0; k < n; ++k) match[k] = static_cast<int>(k);
     return match;
@@ -197,19 +200,21 @@ std::vector<int> MatchGts(const io::BopImage& view0, const io::BopImage& view) {
   std::vector<bool> used(n0, false);
   std::map<int, int> rank_of_obj;  // Without poses: the k-th instance of an obj_id in each view.
   for (size_t k = 0; k < n; ++k) {
-    const int obj_id = view.gt[k].obj_id;
+    const int obj_id = view.objects[k].obj_id;
     const int rank = rank_of_obj[obj_id]++;
     std::vector<int> candidates;
     for (size_t j = 0; j < n0; ++j) {
-      if (view0.gt[j].obj_id == obj_id) candidates.push_back(static_cast<int>(j));
+      if (view0.objects[j].obj_id == obj_id) candidates.push_back(static_cast<int>(j));
     }
     int best = -1;
     if (posed) {
-      const Eigen::Vector3d b = (*view.world_from_cam * view.gt[k].cam_from_obj).translation();
+      const Eigen::Vector3d b = (*view.world_from_cam * view.objects[k].cam_from_obj).translation();
       double best_distance = std::numeric_limits<double>::infinity();
       for (const int j : candidates) {
-        if (used[j]) continue;
-        const Eigen::Vector3d a = (*view0.world_from_cam * view0.gt[j].cam_from_obj).translation();
+        if (used[static_cast<size_t>(j)]) continue;
+        const Eigen::Vector3d a =
+            (*view0.world_from_cam * view0.objects[static_cast<size_t>(j)].cam_from_obj)
+                .translation();
         if ((a - b).norm() < best_distance) {
           best_distance = (a - b).norm();
           best = j;
@@ -238,13 +243,13 @@ MultiViewDataset::MultiViewDataset(DatasetOptions options, ObjectModels models)
                 "'");
   std::set<int> known;
   for (const auto& [obj_id, model] : models_) known.insert(obj_id);
-  const io::BopDataset dataset(options_.dataset_dir, options_.split);
-  std::vector<int> scene_ids = dataset.SceneIds();
+  source_ = OpenFrameSource(options_.format, options_.dataset_dir, options_.split);
+  std::vector<int> scene_ids = source_->SceneIds();
   if (!options_.scene_ids.empty()) {
     for (const int id : options_.scene_ids) {
       SYMFM6D_CHECK(std::find(scene_ids.begin(), scene_ids.end(), id) != scene_ids.end(),
-                    "DatasetOptions.scene_ids: scene folder '", dataset.SceneDir(id),
-                    "' does not exist");
+                    "DatasetOptions.scene_ids: scene '", source_->SceneName(id),
+                    "' is not in the split");
     }
     scene_ids = options_.scene_ids;
     std::sort(scene_ids.begin(), scene_ids.end());
@@ -254,44 +259,42 @@ MultiViewDataset::MultiViewDataset(DatasetOptions options, ObjectModels models)
     scene_ids.resize(static_cast<size_t>(options_.max_scenes));
   }
   SYMFM6D_CHECK(!scene_ids.empty(), "no scenes in '",
-                (fs::path(options_.dataset_dir) / options_.split).string(), "'");
+                options_.format == io::DatasetFormat::kBop
+                    ? (fs::path(options_.dataset_dir) / options_.split).string()
+                    : options_.dataset_dir + "' split '" + options_.split,
+                "'");
   const int v = options_.num_views;
   for (const int scene_id : scene_ids) {
-    io::BopScene scene = dataset.ReadScene(scene_id);
-    scene.CheckObjectIds(known);
-    std::vector<int> images = v > 1 ? scene.ImagesWithCameraPoses() : scene.ImageIds();
+    source_->CheckObjectIds(scene_id, known);
+    std::vector<int> images = source_->ImageIds(scene_id, v > 1);
     random_group_count_ += static_cast<int64_t>(images.size()) / v;
     if (options_.groups_file.empty()) {
-      for (size_t start = 0; start + v <= images.size(); start += v) {
-        fixed_groups_.push_back(
-            {scene_id, std::vector<int>(images.begin() + static_cast<std::ptrdiff_t>(start),
-                                        images.begin() + static_cast<std::ptrdiff_t>(start + v))});
+      for (ViewGroup& group : source_->FixedGroups(scene_id, images, v)) {
+        fixed_groups_.push_back(std::move(group));
       }
     }
     scene_images_.emplace(scene_id, std::move(images));
-    scenes_.emplace(scene_id, std::move(scene));
   }
   if (!options_.groups_file.empty()) {
     fixed_groups_ = ReadViewGroups(options_.groups_file);
     for (size_t i = 0; i < fixed_groups_.size(); ++i) {
       const ViewGroup& group = fixed_groups_[i];
-      const auto scene = scenes_.find(group.scene_id);
-      SYMFM6D_CHECK(scene != scenes_.end(), "view groups file '", options_.groups_file, "' entry ",
-                    i, ": scene ", group.scene_id, " is not in the dataset");
+      const auto scene = scene_images_.find(group.scene_id);
+      SYMFM6D_CHECK(scene != scene_images_.end(), "view groups file '", options_.groups_file,
+                    "' entry ", i, ": scene ", group.scene_id, " is not in the dataset");
       SYMFM6D_CHECK(static_cast<int>(group.image_ids.size()) == v, "view groups file '",
                     options_.groups_file, "' entry ", i, ": ", group.image_ids.size(),
                     " images, DatasetOptions.num_views is ", v);
       for (const int im_id : group.image_ids) {
-        const io::BopImage* image = nullptr;
-        try {
-          image = &scene->second.image(im_id);
-        } catch (const core::Error&) {
-          SYMFM6D_THROW("view groups file '", options_.groups_file, "' entry ", i, ": scene ",
-                        group.scene_id, " has no image ", im_id);
-        }
-        SYMFM6D_CHECK(v == 1 || image->world_from_cam.has_value(), "view groups file '",
-                      options_.groups_file, "' entry ", i, ": image ", im_id,
-                      " has no camera pose in '", scene->second.dir(), "/scene_camera.json'");
+        const bool usable =
+            std::find(scene->second.begin(), scene->second.end(), im_id) != scene->second.end();
+        if (usable) continue;
+        const std::vector<int> all = source_->ImageIds(group.scene_id, false);
+        SYMFM6D_CHECK(std::find(all.begin(), all.end(), im_id) != all.end(), "view groups file '",
+                      options_.groups_file, "' entry ", i, ": scene ", group.scene_id,
+                      " has no image ", im_id);
+        SYMFM6D_THROW("view groups file '", options_.groups_file, "' entry ", i, ": image ", im_id,
+                      " of '", source_->SceneName(group.scene_id), "' has no camera pose");
       }
     }
   }
@@ -346,66 +349,59 @@ ViewGroup MultiViewDataset::Group(int64_t epoch, int64_t index) const {
 
 std::vector<preprocess::ViewInput> MultiViewDataset::ReadViews(
     const ViewGroup& group, std::vector<preprocess::ObjectTarget>* objects, uint64_t seed) const {
-  const auto scene_it = scenes_.find(group.scene_id);
-  SYMFM6D_CHECK(scene_it != scenes_.end(), "MultiViewDataset: scene ", group.scene_id,
+  SYMFM6D_CHECK(scene_images_.count(group.scene_id) > 0, "MultiViewDataset: scene ", group.scene_id,
                 " is not in the dataset '", options_.dataset_dir, "'");
   SYMFM6D_CHECK(!group.image_ids.empty(), "MultiViewDataset: empty view group of scene ",
                 group.scene_id);
-  const io::BopScene& scene = scene_it->second;
-  const std::string camera_json = scene.dir() + "/scene_camera.json";
-  const std::string gt_json = scene.dir() + "/scene_gt.json";
   std::mt19937_64 rng(seed);
   const size_t num_views = group.image_ids.size();
+  std::vector<SourceFrame> frames(num_views);
+  frames[0] = source_->ReadFrame(group.scene_id, group.image_ids[0]);
 
   // View 0's annotations define the objects of the sample.
-  const io::BopImage& image0 = scene.image(group.image_ids[0]);
-  std::vector<int> target_of_gt0(image0.gt.size(), -1);
+  const SourceFrame& frame0 = frames[0];
+  std::vector<int> target_of_object0(frame0.objects.size(), -1);
   std::vector<preprocess::ObjectTarget> targets;
-  for (size_t k = 0; k < image0.gt.size(); ++k) {
-    const io::BopGt& gt = image0.gt[k];
-    const auto model = models_.find(gt.obj_id);
-    SYMFM6D_CHECK(model != models_.end(), "file '", gt_json, "' image ", image0.im_id, " gt ", k,
-                  ": obj_id ", gt.obj_id, " has no object model");
-    if (!image0.gt_info.empty() && image0.gt_info[k].visib_fract < options_.min_visib_fract) {
-      continue;
-    }
+  for (size_t k = 0; k < frame0.objects.size(); ++k) {
+    const FrameObject& object = frame0.objects[k];
+    const auto model = models_.find(object.obj_id);
+    SYMFM6D_CHECK(model != models_.end(), frame0.where, ": object ", k, " has class id ",
+                  object.obj_id, ", which has no object model");
+    if (object.visib_fract >= 0 && object.visib_fract < options_.min_visib_fract) continue;
     preprocess::ObjectTarget target;
-    target.class_id = gt.obj_id;
-    target.cam0_from_obj = gt.cam_from_obj;
+    target.class_id = object.obj_id;
+    target.cam0_from_obj = object.cam_from_obj;
     target.keypoints_in_obj = model->second.keypoints_in_obj;
     target.centre_in_obj = model->second.centre_in_obj;
     target.symmetries = model->second.hypotheses;
-    target_of_gt0[k] = static_cast<int>(targets.size());
+    target_of_object0[k] = static_cast<int>(targets.size());
     targets.push_back(std::move(target));
   }
 
   std::vector<preprocess::ViewInput> views(num_views);
   for (size_t v = 0; v < num_views; ++v) {
-    const int im_id = group.image_ids[v];
-    io::BopFrame frame = scene.ReadFrame(im_id, /*read_masks_visib=*/true);
-    const io::BopImage& image = frame.annotation;
+    if (v > 0) frames[v] = source_->ReadFrame(group.scene_id, group.image_ids[v]);
+    SourceFrame& frame = frames[v];
     preprocess::ViewInput& view = views[v];
-    view.rgb = std::move(frame.color);
+    view.rgb = std::move(frame.rgb);
     view.depth = std::move(frame.depth);
     view.camera = frame.camera;
-    if (image.world_from_cam.has_value()) {
-      view.world_from_cam = *image.world_from_cam;
+    if (frame.world_from_cam.has_value()) {
+      view.world_from_cam = *frame.world_from_cam;
     } else {
-      SYMFM6D_CHECK(num_views == 1, "file '", camera_json, "' image ", im_id,
-                    ": no camera pose (cam_R_w2c, cam_t_w2c), needed for multi-view groups");
+      SYMFM6D_CHECK(num_views == 1, frame.where, ": no camera pose, needed for multi-view groups");
     }
     if (v > 0 && options_.camera_noise.enabled()) {
       view.world_from_cam = PerturbCamera(view.world_from_cam, options_.camera_noise, rng);
     }
-    const std::vector<int> match =
-        v == 0 ? std::vector<int>(image.gt.size(), 0) : MatchGts(image0, image);
+    const std::vector<int> match = v == 0 ? std::vector<int>() : MatchObjects(frame0, frame);
     view.object_index = cv::Mat(view.depth.size(), CV_32SC1, cv::Scalar(-1));
-    for (size_t k = 0; k < image.gt.size(); ++k) {
-      const int gt0 = v == 0 ? static_cast<int>(k) : match[k];
-      if (gt0 < 0) continue;
-      const int target = target_of_gt0[static_cast<size_t>(gt0)];
-      if (target < 0) continue;
-      view.object_index.setTo(cv::Scalar(target), frame.masks_visib[k]);
+    for (size_t k = 0; k < frame.objects.size(); ++k) {
+      const int object0 = v == 0 ? static_cast<int>(k) : match[k];
+      if (object0 < 0) continue;
+      const int target = target_of_object0[static_cast<size_t>(object0)];
+      if (target < 0 || frame.objects[k].mask_visib.empty()) continue;
+      view.object_index.setTo(cv::Scalar(target), frame.objects[k].mask_visib);
     }
     if (options_.augment) {
       preprocess::AugmentRgb(view.rgb, options_.augmentation, rng);
@@ -435,7 +431,7 @@ std::optional<LoadedSample> MultiViewDataset::Get(int64_t epoch, int64_t index) 
     sample = preprocess::BuildSample(views, loaded.objects, options_.sample, rng);
   } catch (const core::Error& error) {
     SYMFM6D_THROW("building the sample of ", GroupText(loaded.group), " of '",
-                  scenes_.at(loaded.group.scene_id).dir(), "': ", error.what());
+                  source_->SceneName(loaded.group.scene_id), "': ", error.what());
   }
   if (!sample.has_value()) return std::nullopt;
   loaded.sample = std::move(*sample);

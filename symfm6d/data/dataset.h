@@ -9,6 +9,7 @@
 #include "symfm6d/geometry/rigid3.h"
 #include "symfm6d/geometry/symmetry.h"
 #include "symfm6d/io/bop.h"
+#include "symfm6d/io/dataset_format.h"
 #include "symfm6d/preprocess/augment.h"
 #include "symfm6d/preprocess/sample_builder.h"
 
@@ -16,11 +17,14 @@
 
 #include <cstdint>
 #include <map>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
 
 namespace symfm6d::data {
+
+class FrameSource;
 
 /// What training, pose fitting and scoring need of one object class.
 struct ObjectModel {
@@ -77,7 +81,11 @@ struct CameraNoiseOptions {
 };
 
 struct DatasetOptions {
-  std::string dataset_dir;  ///< BOP dataset root (holds models/ and the split folders).
+  /// The layout of dataset_dir (data/frame_source.h): bop, ycbv or mvycb.
+  io::DatasetFormat format = io::DatasetFormat::kBop;
+  std::string dataset_dir;  ///< Dataset root (BOP: holds models/ and the split folders).
+  /// BOP: the split folder; ycbv: a list (file, or dataset_config/{split}_data_list.txt);
+  /// mvycb: image_sets/{split}.txt.
   std::string split = "train";
   int num_views = 3;  ///< Views per sample (1: single-view, every image a sample).
   /// Training grouping, as the reference: every epoch, each scene gives
@@ -108,12 +116,13 @@ struct LoadedSample {
   std::vector<geometry::PinholeCamera> cameras;
 };
 
-/// A BOP split read as multi-view samples. Get() is thread-safe (const) and deterministic: its
-/// randomness comes from (seed, epoch, index) only.
+/// A split of any layout (DatasetOptions::format, data/frame_source.h) read as multi-view samples.
+/// Get() is thread-safe (const) and deterministic: its randomness comes from (seed, epoch, index)
+/// only.
 class MultiViewDataset {
  public:
-  /// Reads the split's scene JSON files and the object models. Throws naming the file on bad
-  /// input and when an annotated obj_id has no model.
+  /// Opens the split (BOP: reads every scene's JSON files and checks that each annotated obj_id
+  /// has a model). Throws naming the file on bad input.
   MultiViewDataset(DatasetOptions options, ObjectModels models);
 
   const DatasetOptions& options() const { return options_; }
@@ -143,7 +152,7 @@ class MultiViewDataset {
 
   DatasetOptions options_;
   ObjectModels models_;
-  std::map<int, io::BopScene> scenes_;
+  std::shared_ptr<const FrameSource> source_;
   std::vector<ViewGroup> fixed_groups_;
   std::map<int, std::vector<int>> scene_images_;  ///< Images usable in groups, per scene.
   int64_t random_group_count_ = 0;                ///< Groups per epoch with random grouping.

@@ -86,6 +86,7 @@ KeyTable() {
          }
        }},
       SYMFM6D_KEY("data.dataset", std::string, data.dataset),
+      SYMFM6D_KEY("data.format", std::string, data.format),
       SYMFM6D_KEY("data.train_split", std::string, data.train_split),
       SYMFM6D_KEY("data.val_split", std::string, data.val_split),
       SYMFM6D_KEY("data.test_split", std::string, data.test_split),
@@ -271,6 +272,7 @@ ExperimentConfig LoadExperimentConfig(const std::string& path,
 void ExperimentConfig::Check() const {
   const std::string where = source.empty() ? std::string("config") : source.back();
   try {
+    io::ParseDatasetFormat(data.format, "data.format");
     SYMFM6D_CHECK(data.num_views >= 1, "data.num_views must be >= 1, got ", data.num_views);
     SYMFM6D_CHECK(data.workers >= 0, "data.workers must be >= 0, got ", data.workers);
     SYMFM6D_CHECK(data.min_visib_fract >= 0 && data.min_visib_fract <= 1,
@@ -317,6 +319,7 @@ data::DatasetOptions ExperimentConfig::DatasetOptionsFor(const std::string& spli
                                                          bool training,
                                                          uint64_t seed) const {
   data::DatasetOptions options;
+  options.format = io::ParseDatasetFormat(data.format, "data.format");
   options.dataset_dir = data.dataset;
   options.split = split;
   options.num_views = data.num_views;
@@ -348,6 +351,7 @@ std::string ExperimentConfig::ToYaml() const {
   };
   section("data", [&] {
     kv("dataset", data.dataset);
+    kv("format", data.format);
     kv("train_split", data.train_split);
     kv("val_split", data.val_split);
     kv("test_split", data.test_split);

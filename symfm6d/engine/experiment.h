@@ -16,7 +16,8 @@
 namespace symfm6d::engine {
 
 struct DataConfig {
-  std::string dataset;  ///< BOP dataset root (models/, train/, val/ ...).
+  std::string dataset;         ///< Dataset root (BOP: models/, train/, val/ ...).
+  std::string format = "bop";  ///< bop, ycbv or mvycb (data/frame_source.h).
   std::string train_split = "train";
   std::string val_split = "val";
   std::string test_split = "test";

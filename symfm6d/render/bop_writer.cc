@@ -33,15 +33,17 @@ json Millimetres(const Eigen::Vector3d& t) {
 
 json Box(const Eigen::Vector4i& box) { return json::array({box[0], box[1], box[2], box[3]}); }
 
-// `compression` −1: OpenCV's default (speed-tuned) encoder. `bilevel`: a 0/255 mask written as a
-// 1-bit greyscale PNG.
-void WritePng(const std::string& path,
-              const cv::Mat& image,
-              int compression,
-              bool bilevel = false) {
+}  // namespace
+
+void WriteImage(const std::string& path,
+                const cv::Mat& image,
+                int compression,
+                bool bilevel,
+                int jpeg_quality) {
   std::vector<int> params;
   if (compression >= 0) params = {cv::IMWRITE_PNG_COMPRESSION, compression};
   if (bilevel) params.insert(params.end(), {cv::IMWRITE_PNG_BILEVEL, 1});
+  if (jpeg_quality > 0) params = {cv::IMWRITE_JPEG_QUALITY, jpeg_quality};
   bool ok = false;
   try {
     ok = cv::imwrite(path, image, params);
@@ -51,7 +53,44 @@ void WritePng(const std::string& path,
   SYMFM6D_CHECK(ok, "cannot write image '", path, "'");
 }
 
-}  // namespace
+std::string CreateSceneTemporary(const std::string& final_dir,
+                                 const std::vector<std::string>& subfolders) {
+  const fs::path final_path(final_dir);
+  std::error_code error;
+  SYMFM6D_CHECK(!fs::exists(final_path, error), "scene folder '", final_dir, "' already exists");
+  const fs::path temp_dir =
+      final_path.parent_path() / ("." + final_path.filename().string() + ".tmp");
+  fs::remove_all(temp_dir, error);
+  fs::create_directories(temp_dir, error);
+  SYMFM6D_CHECK(!error, "cannot create folder '", temp_dir.string(), "': ", error.message());
+  for (const std::string& sub : subfolders) {
+    fs::create_directories(temp_dir / sub, error);
+    SYMFM6D_CHECK(!error, "cannot create folder '", (temp_dir / sub).string(),
+                  "': ", error.message());
+  }
+  return temp_dir.string();
+}
+
+void CommitSceneTemporary(const std::string& temp_dir, const std::string& final_dir) {
+  std::error_code error;
+  fs::rename(temp_dir, final_dir, error);
+  SYMFM6D_CHECK(!error, "cannot rename '", temp_dir, "' to '", final_dir, "': ", error.message());
+}
+
+int RemoveHiddenTemporaries(const std::string& parent_dir) {
+  std::error_code error;
+  if (!fs::is_directory(parent_dir, error)) return 0;
+  int removed = 0;
+  for (const fs::directory_entry& entry : fs::directory_iterator(parent_dir)) {
+    const std::string name = entry.path().filename().string();
+    if (entry.is_directory() && name.size() > 5 && name[0] == '.' &&
+        name.compare(name.size() - 4, 4, ".tmp") == 0) {
+      fs::remove_all(entry.path());
+      ++removed;
+    }
+  }
+  return removed;
+}
 
 void BopWriteOptions::Check() const {
   SYMFM6D_CHECK(depth_scale > 0 && std::isfinite(depth_scale), "depth_scale must be positive, got ",
@@ -70,19 +109,7 @@ bool BopSceneExists(const std::string& dataset_dir, const std::string& split, in
 }
 
 int RemoveStaleSceneTemporaries(const std::string& dataset_dir, const std::string& split) {
-  const fs::path split_dir = fs::path(dataset_dir) / split;
-  std::error_code error;
-  if (!fs::is_directory(split_dir, error)) return 0;
-  int removed = 0;
-  for (const fs::directory_entry& entry : fs::directory_iterator(split_dir)) {
-    const std::string name = entry.path().filename().string();
-    if (entry.is_directory() && name.size() > 5 && name[0] == '.' &&
-        name.compare(name.size() - 4, 4, ".tmp") == 0) {
-      fs::remove_all(entry.path());
-      ++removed;
-    }
-  }
-  return removed;
+  return RemoveHiddenTemporaries((fs::path(dataset_dir) / split).string());
 }
 
 void WriteBopModels(const std::string& dataset_dir, const std::vector<CatalogueObject>& catalogue) {
@@ -177,32 +204,23 @@ void WriteBopScene(const std::string& dataset_dir,
                    const BopWriteOptions& options) {
   options.Check();
   SYMFM6D_CHECK(scene_id >= 0, "WriteBopScene: negative scene id ", scene_id);
-  const fs::path final_dir = BopSceneDir(dataset_dir, split, scene_id);
-  std::error_code error;
-  SYMFM6D_CHECK(!fs::exists(final_dir, error), "BOP scene folder '", final_dir.string(),
-                "' already exists");
-  const fs::path temp_dir = fs::path(dataset_dir) / split / ("." + io::BopId(scene_id) + ".tmp");
-  fs::remove_all(temp_dir, error);
-  for (const char* sub : {"rgb", "depth", "mask", "mask_visib"}) {
-    fs::create_directories(temp_dir / sub, error);
-    SYMFM6D_CHECK(!error, "cannot create folder '", (temp_dir / sub).string(),
-                  "': ", error.message());
-  }
+  const std::string final_dir = BopSceneDir(dataset_dir, split, scene_id);
+  const fs::path temp_dir = CreateSceneTemporary(final_dir, {"rgb", "depth", "mask", "mask_visib"});
   const int compression = options.png_compression;
   cv::Mat bgr;
   for (size_t im = 0; im < scene.views.size(); ++im) {
     const SceneView& view = scene.views[im];
     const std::string name = io::BopId(static_cast<int>(im));
     cv::cvtColor(view.rgb, bgr, cv::COLOR_RGB2BGR);
-    WritePng((temp_dir / "rgb" / (name + ".png")).string(), bgr, compression);
-    WritePng((temp_dir / "depth" / (name + ".png")).string(),
-             DepthToBopUint16(view.depth, options.depth_scale), compression);
+    WriteImage((temp_dir / "rgb" / (name + ".png")).string(), bgr, compression);
+    WriteImage((temp_dir / "depth" / (name + ".png")).string(),
+               DepthToBopUint16(view.depth, options.depth_scale), compression);
     for (size_t gt = 0; gt < view.objects.size(); ++gt) {
       const std::string mask_name = name + "_" + io::BopId(static_cast<int>(gt)) + ".png";
-      WritePng((temp_dir / "mask" / mask_name).string(), view.objects[gt].mask, compression,
-               options.bilevel_masks);
-      WritePng((temp_dir / "mask_visib" / mask_name).string(), view.objects[gt].mask_visib,
-               compression, options.bilevel_masks);
+      WriteImage((temp_dir / "mask" / mask_name).string(), view.objects[gt].mask, compression,
+                 options.bilevel_masks);
+      WriteImage((temp_dir / "mask_visib" / mask_name).string(), view.objects[gt].mask_visib,
+                 compression, options.bilevel_masks);
     }
   }
   mesh::WriteFileAtomic((temp_dir / "scene_camera.json").string(),
@@ -218,9 +236,7 @@ void WriteBopScene(const std::string& dataset_dir,
   }
   mesh::WriteFileAtomic((temp_dir / "scene_gt.json").string(), BopSceneGtJson(scene));
   mesh::WriteFileAtomic((temp_dir / "scene_gt_info.json").string(), BopSceneGtInfoJson(scene));
-  fs::rename(temp_dir, final_dir, error);
-  SYMFM6D_CHECK(!error, "cannot rename '", temp_dir.string(), "' to '", final_dir.string(),
-                "': ", error.message());
+  CommitSceneTemporary(temp_dir.string(), final_dir);
 }
 
 }  // namespace symfm6d::render

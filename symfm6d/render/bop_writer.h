@@ -68,6 +68,24 @@ void WriteBopScene(const std::string& dataset_dir,
                    const SyntheticScene& scene,
                    const BopWriteOptions& options = {});
 
+/// Writes an image with OpenCV; `compression` as BopWriteOptions::png_compression (PNG only),
+/// `bilevel`: a 0/255 mask as a 1-bit PNG, `jpeg_quality` > 0 for JPEG files. Throws naming the
+/// path when the image cannot be written.
+void WriteImage(const std::string& path,
+                const cv::Mat& image,
+                int compression = -1,
+                bool bilevel = false,
+                int jpeg_quality = 0);
+
+/// The hidden temporary of a scene folder: PARENT/.{name}.tmp for PARENT/{name}. Creates it
+/// afresh (removing an old one) with the given subfolders; throws when `final_dir` exists.
+std::string CreateSceneTemporary(const std::string& final_dir,
+                                 const std::vector<std::string>& subfolders);
+/// Renames a complete temporary to its final name; throws naming both on failure.
+void CommitSceneTemporary(const std::string& temp_dir, const std::string& final_dir);
+/// Removes the hidden ".*.tmp" folders in `parent_dir`; returns how many.
+int RemoveHiddenTemporaries(const std::string& parent_dir);
+
 /// Depth (CV_32FC1 metres) as BOP uint16 units: round(z · 1000 / depth_scale); 0 stays 0 and
 /// values beyond 65535 become 0 (unmeasurable).
 cv::Mat DepthToBopUint16(const cv::Mat& depth_m, double depth_scale);

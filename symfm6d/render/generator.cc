@@ -149,6 +149,8 @@ void ApplyMap(const YAML::Node& node,
   SYMFM6D_CHECK(node.IsMap(), what, ": '", prefix.empty() ? "(top level)" : prefix,
                 "' must be a map of keys");
   for (const auto& entry : node) {
+    SYMFM6D_CHECK(entry.first.IsScalar(), what, ": '", prefix.empty() ? "(top level)" : prefix,
+                  "' has a key that is not a name (a list or map as a key)");
     const std::string key = entry.first.as<std::string>();
     const std::string full = prefix.empty() ? key : prefix + "." + key;
     const auto it = setters.find(key);
@@ -229,6 +231,10 @@ void ParseSceneConfig(const std::string& yaml_text,
   };
   const std::map<std::string, Setter> top = {{"width", Set(options.width)},
                                              {"height", Set(options.height)},
+                                             {"fx", Set(options.fx)},
+                                             {"fy", Set(options.fy)},
+                                             {"cx", Set(options.cx)},
+                                             {"cy", Set(options.cy)},
                                              {"view_sets", Set(options.view_sets)},
                                              {"visib_delta_m", Set(options.visib_delta_m)},
                                              {"silhouette_margin", Set(options.silhouette_margin)},
@@ -260,6 +266,7 @@ void DepthNoiseOptions::Check() const {
 }
 
 geometry::PinholeCamera SceneOptions::Camera() const {
+  if (fx > 0) return geometry::PinholeCamera{fx, fy, cx, cy, width, height};
   geometry::PinholeCamera k1 = geometry::YcbCameraK1();
   geometry::PinholeCamera camera;
   const double sx = static_cast<double>(width) / k1.width;
@@ -276,6 +283,12 @@ geometry::PinholeCamera SceneOptions::Camera() const {
 void SceneOptions::Check() const {
   SYMFM6D_CHECK(width >= 8 && width <= 8192, "width must be in [8, 8192], got ", width);
   SYMFM6D_CHECK(height >= 8 && height <= 8192, "height must be in [8, 8192], got ", height);
+  const bool any_intrinsic = fx != 0 || fy != 0 || cx != 0 || cy != 0;
+  SYMFM6D_CHECK(!any_intrinsic || (fx > 0 && fy > 0 && std::isfinite(fx) && std::isfinite(fy) &&
+                                   std::isfinite(cx) && std::isfinite(cy)),
+                "fx, fy, cx, cy must all be set (fx, fy > 0) or all be 0 (YCB-Video's K1 "
+                "scaled), got ",
+                fx, ", ", fy, ", ", cx, ", ", cy);
   table.Check();
   placement.Check(table);
   rig.Check();

@@ -44,7 +44,10 @@ struct DepthNoiseOptions {
 struct SceneOptions {
   int width = 640;   ///< Key `width`, pixels.
   int height = 480;  ///< Key `height`.
-  /// The intrinsics: YCB-Video's K1 scaled to width × height.
+  /// Intrinsics in pixels (keys `fx`, `fy`, `cx`, `cy`); 0 (the default): YCB-Video's K1 scaled
+  /// to width × height. Set all four or none.
+  double fx = 0, fy = 0, cx = 0, cy = 0;
+  /// The intrinsics: fx, fy, cx, cy when set, else YCB-Video's K1 scaled to width × height.
   geometry::PinholeCamera Camera() const;
   TableOptions table;
   PlacementOptions placement;

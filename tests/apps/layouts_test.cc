@@ -1,0 +1,137 @@
+// The YCB-Video and MV-YCB layouts end to end through the apps: symfm6d_generate writes them,
+// symfm6d_dataset checks and draws them, symfm6d_train and symfm6d_eval run on them
+// (data.format).
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+#include "tests/apps/app_test_util.h"
+
+namespace {
+
+namespace fs = std::filesystem;
+using symfm6d::apps::testing_util::FreshDir;
+using symfm6d::apps::testing_util::ReadJson;
+using symfm6d::apps::testing_util::RunApp;
+using symfm6d::apps::testing_util::RunResult;
+
+const std::string kSource = SYMFM6D_SOURCE_DIR;
+const std::string kGenerate = "--objects 2,13,19 --objects-min 2 --objects-max 3 --threads 1 ";
+
+TEST(Layouts, YcbVideoGenerateCheckTrainEvaluate) {
+  const fs::path root = FreshDir("symfm6d_layout_ycbv", true);
+  const std::string data = (root / "ycbv").string();
+  const std::string generate = "--config " + kSource + "/configs/generate/main.yaml " + kGenerate +
+                               "--format ycbv --out " + data;
+  RunResult run = RunApp("symfm6d_generate", generate + " --scenes 2 --split train");
+  ASSERT_EQ(run.exit_code, 0) << run.output;
+  // Test videos numbered from 48, as in YCB-Video.
+  run = RunApp("symfm6d_generate", generate + " --scenes 1 --first-scene 48 --split test --seed 7");
+  ASSERT_EQ(run.exit_code, 0) << run.output;
+  for (const char* file :
+       {"data/0000/000001-meta.mat", "data/0001/000003-label.png", "data/0048/000002-depth.png",
+        "dataset_config/classes.txt", "dataset_config/train_data_list.txt",
+        "dataset_config/test_data_list.txt", "dataset_config/ycb_kps/024_bowl_8_kps.txt",
+        "models/051_large_clamp/points.xyz", "models/models_info.json"}) {
+    EXPECT_TRUE(fs::is_regular_file(fs::path(data) / file)) << file;
+  }
+  std::ifstream list(fs::path(data) / "dataset_config/test_data_list.txt");
+  std::string first;
+  std::getline(list, first);
+  EXPECT_EQ(first, "data/0048/000001");
+
+  const RunResult check = RunApp("symfm6d_dataset", "check " + data + " --format ycbv");
+  ASSERT_EQ(check.exit_code, 0) << check.output;
+  EXPECT_NE(check.output.find("3 scenes, 9 frames"), std::string::npos) << check.output;
+  EXPECT_NE(check.output.find("no problems found"), std::string::npos) << check.output;
+
+  const std::string config = "--config " + kSource +
+                             "/configs/train/main.yaml --no-progress --set data.format=ycbv "
+                             "data.dataset=" +
+                             data +
+                             " data.points_per_view=512 data.min_points=50 train.threads=1 "
+                             "eval.min_object_points=5 ";
+  const std::string run_dir = (root / "run").string();
+  run = RunApp("symfm6d_train", config + "train.max_steps=1 --run-dir " + run_dir);
+  ASSERT_EQ(run.exit_code, 0) << run.output;
+  ASSERT_TRUE(fs::is_regular_file(fs::path(run_dir) / "last.pt"));
+  EXPECT_NE(run.output.find("training without validation"), std::string::npos) << run.output;
+  const std::string eval_dir = (root / "eval").string();
+  run = RunApp("symfm6d_eval", config + "--checkpoint " + run_dir + "/last.pt --out " + eval_dir);
+  ASSERT_EQ(run.exit_code, 0) << run.output;
+  const nlohmann::json metrics = ReadJson(fs::path(eval_dir) / "metrics.json");
+  // The test video's frames 1-3 form one group; its objects are scored by their class names.
+  EXPECT_EQ(metrics["run"]["split"], "test");
+  EXPECT_EQ(metrics["run"]["groups"], 1);
+  ASSERT_FALSE(metrics["classes"].empty()) << metrics.dump();
+  EXPECT_GT(metrics["all"]["instances"].get<int>(), 0);
+  for (const auto& row : metrics["classes"]) {
+    const std::string name = row["name"];
+    EXPECT_TRUE(name == "003_cracker_box" || name == "024_bowl" || name == "051_large_clamp")
+        << name;
+  }
+
+  // A damaged frame: check names it, and exits 1.
+  fs::remove(fs::path(data) / "data/0001/000002-depth.png");
+  const RunResult bad = RunApp("symfm6d_dataset", "check " + data + " --format ycbv");
+  EXPECT_EQ(bad.exit_code, 1) << bad.output;
+  EXPECT_NE(bad.output.find("data/0001/000002-depth.png"), std::string::npos) << bad.output;
+}
+
+TEST(Layouts, MvYcbGenerateCheckShow) {
+  const fs::path root = FreshDir("symfm6d_layout_mvycb", true);
+  const std::string data = (root / "mvycb").string();
+  // Cameras within MV-YCB's ~1 m depth range.
+  {
+    std::ofstream config(root / "close.yaml");
+    config << "rig:\n  type: symmovcam\n  min_distance_m: 0.45\n  max_distance_m: 0.6\n"
+              "placement:\n  area_x: 0.3\n  area_y: 0.3\n";
+  }
+  const std::string generate = "--config " + (root / "close.yaml").string() + " " + kGenerate +
+                               "--format mvycb --out " + data;
+  RunResult run = RunApp("symfm6d_generate", generate + " --scenes 2 --split train");
+  ASSERT_EQ(run.exit_code, 0) << run.output;
+  EXPECT_EQ(run.output.find("further and are written as missing"), std::string::npos) << run.output;
+  for (const char* file :
+       {"data/sequence000000000/images/frame0050.jpg", "data/sequence000000001/depth/depth0053.png",
+        "data/sequence000000000/segment/segment0052.png",
+        "data/sequence000000001/poses/pose0051.yaml", "dataset_config/classes_with_numbers.txt",
+        "image_sets/train.txt", "obj_kps/bowl_8_kps.txt", "obj_kps/large_clamp_corners.txt"}) {
+    EXPECT_TRUE(fs::is_regular_file(fs::path(data) / file)) << file;
+  }
+  const RunResult check = RunApp("symfm6d_dataset", "check " + data + " --format mvycb");
+  ASSERT_EQ(check.exit_code, 0) << check.output;
+  EXPECT_NE(check.output.find("2 scenes, 8 frames"), std::string::npos) << check.output;
+  EXPECT_NE(check.output.find("no problems found"), std::string::npos) << check.output;
+
+  const fs::path png = root / "sample.png";
+  run = RunApp("symfm6d_dataset", "show " + data +
+                                      " --format mvycb --scene 1 --images 50,51,52 "
+                                      "--points-per-view 512 --out " +
+                                      png.string());
+  ASSERT_EQ(run.exit_code, 0) << run.output;
+  EXPECT_GT(fs::file_size(png), 10000u);
+
+  // The SymMovCam camera is fixed: another image size is refused before anything is written.
+  const fs::path other = root / "other";
+  const RunResult refused =
+      RunApp("symfm6d_generate",
+             kGenerate + "--format mvycb --width 320 --height 240 --out " + other.string());
+  EXPECT_NE(refused.exit_code, 0);
+  EXPECT_NE(refused.output.find("needs 640x480"), std::string::npos) << refused.output;
+  EXPECT_FALSE(fs::exists(other));
+
+  // A pose file with a non-rigid matrix: check names the file.
+  {
+    std::ofstream pose(fs::path(data) / "data/sequence000000001/poses/pose0052.yaml");
+    pose << "cam:\n  - [2, 0, 0, 0]\n  - [0, 1, 0, 0]\n  - [0, 0, 1, 0]\n  - [0, 0, 0, 1]\n";
+  }
+  const RunResult bad = RunApp("symfm6d_dataset", "check " + data + " --format mvycb");
+  EXPECT_EQ(bad.exit_code, 1) << bad.output;
+  EXPECT_NE(bad.output.find("sequence000000001/poses/pose0052.yaml"), std::string::npos)
+      << bad.output;
+}
+
+}  // namespace
