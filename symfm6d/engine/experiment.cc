@@ -123,6 +123,20 @@ KeyTable() {
       SYMFM6D_KEY("train.max_steps", int64_t, train.max_steps),
       SYMFM6D_KEY("train.init_checkpoint", std::string, init_checkpoint),
       SYMFM6D_KEY("train.threads", int, threads),
+      {"train.optimizer",
+       [](const N& v, C& c, const X& x) {
+         const std::string name = As<std::string>(v, "train.optimizer", x.source);
+         SYMFM6D_CHECK(name == "adam" || name == "sgd", x.source,
+                       ": train.optimizer must be adam or sgd, got '", name, "'");
+         c.train.optimizer =
+             name == "sgd" ? TrainerOptions::Optimizer::kSgd : TrainerOptions::Optimizer::kAdam;
+       }},
+      SYMFM6D_KEY("train.momentum", double, train.momentum),
+      SYMFM6D_KEY("train.sync_bn", bool, train.sync_bn),
+      SYMFM6D_KEY("train.bucket_mb", double, train.bucket_mb),
+      SYMFM6D_KEY("train.amp", bool, train.amp),
+      SYMFM6D_KEY("train.dist_backend", std::string, dist.backend),
+      SYMFM6D_KEY("train.dist_timeout_s", double, dist.timeout_s),
       SYMFM6D_KEY("loss.seg_weight", double, train.loss.seg_weight),
       SYMFM6D_KEY("loss.kp_weight", double, train.loss.kp_weight),
       SYMFM6D_KEY("loss.ctr_weight", double, train.loss.ctr_weight),
@@ -307,6 +321,8 @@ void ExperimentConfig::Check() const {
     SYMFM6D_CHECK(train.batch_size >= 1, "train.batch_size must be >= 1");
     SYMFM6D_CHECK(train.lr > 0, "train.lr must be > 0");
     SYMFM6D_CHECK(train.clip_grad_norm >= 0, "train.clip_grad_norm must be >= 0");
+    SYMFM6D_CHECK(train.bucket_mb > 0, "train.bucket_mb must be > 0, got ", train.bucket_mb);
+    dist.Check();
     SYMFM6D_CHECK(
         train.schedule != TrainerOptions::Schedule::kCyclic || train.cyclic_max_lr >= train.lr,
         "train.cyclic_max_lr must be >= train.lr");
@@ -387,6 +403,14 @@ std::string ExperimentConfig::ToYaml() const {
     kv("max_steps", train.max_steps);
     kv("init_checkpoint", init_checkpoint);
     kv("threads", threads);
+    kv("optimizer",
+       std::string(train.optimizer == TrainerOptions::Optimizer::kSgd ? "sgd" : "adam"));
+    kv("momentum", train.momentum);
+    kv("sync_bn", train.sync_bn);
+    kv("bucket_mb", train.bucket_mb);
+    kv("amp", train.amp);
+    kv("dist_backend", dist.backend);
+    kv("dist_timeout_s", dist.timeout_s);
   });
   section("loss", [&] {
     kv("seg_weight", train.loss.seg_weight);

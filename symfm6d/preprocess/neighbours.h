@@ -22,9 +22,18 @@ class KdTree {
   KdTree& operator=(KdTree&&) noexcept;
 
   int64_t size() const;
-  /// Indices of the k nearest points to every query, nearest first: row-major [M × k].
+  /// How Knn visits the queries (the result is the same either way).
+  enum class QueryOrder {
+    kSpatial,  ///< Sorted along a Morton curve first (queries in no particular order).
+    kAsGiven,  ///< Already coherent, e.g. the pixels of an XYZ map in raster order.
+  };
+  /// Indices of the k nearest points to every query, nearest first: row-major [M × k], exactly
+  /// what a plain nanoflann search returns (ties included). Each search starts from the bound the
+  /// previous query's neighbours give (triangle inequality), which prunes most of the tree.
   /// Throws when k is not in [1, N].
-  std::vector<int64_t> Knn(const Eigen::Matrix3Xf& queries, int k) const;
+  std::vector<int64_t> Knn(const Eigen::Matrix3Xf& queries,
+                           int k,
+                           QueryOrder order = QueryOrder::kSpatial) const;
 
  private:
   struct Impl;

@@ -42,6 +42,41 @@ TEST(KdTree, KnnEqualsBruteForce) {
   EXPECT_THROW(KnnSearch(Eigen::Matrix3Xf(3, 0), queries, 1), core::Error);
 }
 
+// Each search starts from a bound derived from the previous query, so the visiting order changes
+// every bound; the result must not change, not even among ties. A cloud of repeated points on a
+// grid (wrap-padding and invalid pixels repeat points) has ties everywhere.
+TEST(KdTree, KnnIsTheSameInEveryQueryOrderIncludingTies) {
+  Eigen::Matrix3Xf support(3, 3000);
+  for (int i = 0; i < 3000; ++i) {
+    const int cell = (i * 7) % 1000;  // Every grid point three times.
+    support.col(i) = Eigen::Vector3f(cell % 10, (cell / 10) % 10, cell / 100) * 0.01f;
+  }
+  Eigen::Matrix3Xf queries(3, 1200);
+  queries.leftCols(1000) = RandomCloud(1000, 3).array() * 0.25f + 0.05f;
+  queries.rightCols(200) = support.leftCols(200);  // Queries on points, exact ties.
+  const KdTree tree(support);
+  for (const int k : {1, 16}) {
+    const std::vector<int64_t> spatial = tree.Knn(queries, k, KdTree::QueryOrder::kSpatial);
+    const std::vector<int64_t> given = tree.Knn(queries, k, KdTree::QueryOrder::kAsGiven);
+    EXPECT_EQ(spatial, given) << "k = " << k;
+    // One query at a time: no bound at all.
+    std::vector<int64_t> single;
+    for (Eigen::Index q = 0; q < queries.cols(); ++q) {
+      const std::vector<int64_t> one = tree.Knn(queries.col(q), k);
+      single.insert(single.end(), one.begin(), one.end());
+    }
+    EXPECT_EQ(spatial, single) << "k = " << k;
+    // And the distances are the true k smallest.
+    const std::vector<int64_t> brute = BruteKnn(support, queries, k);
+    for (size_t i = 0; i < brute.size(); ++i) {
+      const Eigen::Index q = static_cast<Eigen::Index>(i / k);
+      ASSERT_FLOAT_EQ((support.col(spatial[i]) - queries.col(q)).squaredNorm(),
+                      (support.col(brute[i]) - queries.col(q)).squaredNorm())
+          << "query " << q << " neighbour " << i % k;
+    }
+  }
+}
+
 TEST(BuildPointPyramid, SingleViewKeepsTheFirstQuarter) {
   const Eigen::Matrix3Xf cloud = RandomCloud(1024, 3);
   const PointPyramid p = BuildPointPyramid(cloud);
