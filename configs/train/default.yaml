@@ -36,6 +36,8 @@ train:
   epochs: 1
   batch_size: 1
   lr: 0.0001
+  optimizer: adam             # adam (the references') | sgd (with momentum)
+  momentum: 0.9               # sgd only
   schedule: constant          # constant | cyclic (FFB6D: lr..cyclic_max_lr) | plateau (SyMFM6D)
   cyclic_max_lr: 0.001
   cyclic_step_size: 1000      # iterations up (and down) of the cyclic schedule
@@ -44,7 +46,15 @@ train:
   clip_grad_norm: 0           # > 0: clip the global gradient norm
   max_steps: -1               # stop after this many optimiser steps (-1: run all epochs)
   init_checkpoint: ""         # start from these weights (e.g. a single-view run's best.pt)
-  threads: 0                  # torch threads (0: all cores)
+  threads: 0                  # torch threads (0: all cores; under --nproc N: cores / N)
+  # Data-parallel training (symfm6d_train --nproc N, torchrun, or RANK/WORLD_SIZE/MASTER_ADDR/
+  # MASTER_PORT from a scheduler): batch_size is per process, a step uses batch_size * N samples.
+  sync_bn: false              # batch-norm statistics over all processes (torch SyncBatchNorm)
+  bucket_mb: 25               # gradient all-reduce bucket size (torch DDP's bucket_cap_mb)
+  dist_backend: auto          # auto (nccl for --device cuda, gloo for cpu) | gloo | nccl
+  dist_timeout_s: 1800        # a process waits this long for the others (rendezvous, collectives,
+                              # rank 0's validation) before it stops with an error
+  amp: false                  # CUDA only: forward pass under bfloat16 autocast
 
 loss:
   # The reference code weights segmentation 2, keypoints 1, centre 1 (train_ycb.py); the paper's

@@ -85,8 +85,28 @@ EpochLoader::EpochLoader(std::shared_ptr<const MultiViewDataset> dataset,
   SYMFM6D_CHECK(begin >= 0 && begin <= static_cast<int64_t>(order.size()), "EpochLoader: start ",
                 begin, " outside the epoch of ", order.size(), " samples");
   order.erase(order.begin(), order.begin() + begin);
+  Start(std::move(dataset), std::move(order), options);
+}
+
+EpochLoader::EpochLoader(std::shared_ptr<const MultiViewDataset> dataset,
+                         int64_t epoch,
+                         std::vector<int64_t> indices,
+                         const LoaderOptions& options)
+    : impl_(std::make_unique<Impl>()), epoch_(epoch), position_(0) {
+  options.Check();
+  SYMFM6D_CHECK(dataset != nullptr, "EpochLoader: no dataset");
+  for (const int64_t i : indices) {
+    SYMFM6D_CHECK(i >= 0 && i < dataset->size(), "EpochLoader: index ", i, " outside the ",
+                  dataset->size(), " samples");
+  }
+  Start(std::move(dataset), std::move(indices), options);
+}
+
+void EpochLoader::Start(std::shared_ptr<const MultiViewDataset> dataset,
+                        std::vector<int64_t> order,
+                        const LoaderOptions& options) {
   const size_t n = order.size();
-  TorchMultiViewDataset torch_dataset(std::move(dataset), epoch, std::move(order));
+  TorchMultiViewDataset torch_dataset(std::move(dataset), epoch_, std::move(order));
   impl_->loader = torch::data::make_data_loader(
       std::move(torch_dataset), torch::data::samplers::SequentialSampler(n),
       torch::data::DataLoaderOptions()

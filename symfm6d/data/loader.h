@@ -66,6 +66,12 @@ class EpochLoader {
               int64_t epoch,
               int64_t begin,
               const LoaderOptions& options);
+  /// In-order iteration over the dataset indices `indices` of epoch `epoch` (for example one
+  /// process's shard of the epoch's order); position() counts the examples served.
+  EpochLoader(std::shared_ptr<const MultiViewDataset> dataset,
+              int64_t epoch,
+              std::vector<int64_t> indices,
+              const LoaderOptions& options);
   ~EpochLoader();
   EpochLoader(const EpochLoader&) = delete;
   EpochLoader& operator=(const EpochLoader&) = delete;
@@ -76,6 +82,9 @@ class EpochLoader {
 
  private:
   struct Impl;
+  void Start(std::shared_ptr<const MultiViewDataset> dataset,
+             std::vector<int64_t> indices,
+             const LoaderOptions& options);
   std::unique_ptr<Impl> impl_;
   int64_t epoch_ = 0, position_ = 0;
 };

@@ -12,10 +12,37 @@ DatasetSource::DatasetSource(std::shared_ptr<const data::MultiViewDataset> datas
   options_.Check();
 }
 
+void DatasetSource::Plan(int64_t epoch, const std::vector<int64_t>& positions) {
+  plan_epoch_ = epoch;
+  plan_ = positions;
+  next_ = 0;
+  loader_.reset();
+  if (positions.empty()) return;
+  const std::vector<int64_t> order =
+      data::EpochOrder(dataset_->size(), epoch, options_.seed, options_.shuffle);
+  std::vector<int64_t> indices;
+  indices.reserve(positions.size());
+  for (const int64_t p : positions) {
+    SYMFM6D_CHECK(p >= 0 && p < dataset_->size(), "DatasetSource: planned position ", p,
+                  " outside the epoch of ", dataset_->size(), " samples");
+    indices.push_back(order[static_cast<size_t>(p)]);
+  }
+  loader_ = std::make_unique<data::EpochLoader>(dataset_, epoch, std::move(indices), options_);
+}
+
 std::optional<data::Batch> DatasetSource::Get(int64_t epoch, int64_t index) {
-  if (!loader_ || loader_->epoch() != epoch || loader_->position() != index) {
-    loader_.reset();  // Stop the old workers first.
-    loader_ = std::make_unique<data::EpochLoader>(dataset_, epoch, index, options_);
+  const bool planned = epoch == plan_epoch_ && next_ < plan_.size() && plan_[next_] == index;
+  if (planned) {
+    ++next_;
+  } else {
+    // Off the plan: back to in-order loading from `index` (a planned loader's position counts
+    // its own examples, not positions of the epoch).
+    const bool was_planned = plan_epoch_ >= 0;
+    plan_epoch_ = -1;
+    if (was_planned || !loader_ || loader_->epoch() != epoch || loader_->position() != index) {
+      loader_.reset();  // Stop the old workers first.
+      loader_ = std::make_unique<data::EpochLoader>(dataset_, epoch, index, options_);
+    }
   }
   std::optional<data::Example> example = loader_->Next();
   SYMFM6D_CHECK(example.has_value(), "DatasetSource: sample ", index, " of epoch ", epoch,

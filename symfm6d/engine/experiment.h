@@ -50,9 +50,10 @@ struct EvalConfig {
 struct ExperimentConfig {
   models::ModelConfig model;
   DataConfig data;
-  TrainerOptions train;         ///< run_dir and architecture are set by the app.
-  std::string init_checkpoint;  ///< Start from these weights (e.g. a single-view run's best.pt).
-  int threads = 0;              ///< torch intra-op threads (0: all cores).
+  TrainerOptions train;            ///< run_dir and architecture are set by the app.
+  std::string init_checkpoint;     ///< Start from these weights (e.g. a single-view run's best.pt).
+  int threads = 0;                 ///< torch intra-op threads (0: all cores).
+  distributed::GroupOptions dist;  ///< train.dist_backend, train.dist_timeout_s.
   EvalConfig eval;
   std::vector<std::string> source;  ///< Where the values came from (file, --set lines).
 

@@ -65,9 +65,8 @@ void ReduceOnPlateau::FromJson(const std::string& json) {
   }
 }
 
-void SetLearningRate(torch::optim::Adam& optimizer, double lr) {
-  for (auto& group : optimizer.param_groups())
-    static_cast<torch::optim::AdamOptions&>(group.options()).lr(lr);
+void SetLearningRate(torch::optim::Optimizer& optimizer, double lr) {
+  for (auto& group : optimizer.param_groups()) group.options().set_lr(lr);
 }
 
 }  // namespace symfm6d::engine

@@ -48,6 +48,6 @@ class ReduceOnPlateau {
 };
 
 /// Sets the learning rate of every parameter group of an Adam optimiser.
-void SetLearningRate(torch::optim::Adam& optimizer, double lr);
+void SetLearningRate(torch::optim::Optimizer& optimizer, double lr);
 
 }  // namespace symfm6d::engine

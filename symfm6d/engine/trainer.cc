@@ -4,14 +4,18 @@
 #include "symfm6d/core/logging.h"
 #include "symfm6d/core/progress.h"
 #include "symfm6d/core/timer.h"
+#include "symfm6d/distributed/gradient_sync.h"
 #include "symfm6d/engine/lr_schedule.h"
+#include "symfm6d/models/sync_batch_norm.h"
 
+#include <ATen/autocast_mode.h>
 #include <nlohmann/json.hpp>
 
 #include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <set>
+#include <sstream>
 
 namespace symfm6d::engine {
 
@@ -23,6 +27,8 @@ void TrainerOptions::Check() const {
                 "train.cyclic_max_lr must be >= train.lr");
   SYMFM6D_CHECK(clip_grad_norm >= 0, "train.clip_grad_norm must be >= 0");
   SYMFM6D_CHECK(!run_dir.empty(), "train.run_dir must be set");
+  SYMFM6D_CHECK(bucket_mb > 0, "train.bucket_mb must be > 0, got ", bucket_mb);
+  SYMFM6D_CHECK(momentum >= 0 && momentum < 1, "train.momentum must be in [0, 1), got ", momentum);
   loss.Check();
 }
 
@@ -35,16 +41,88 @@ std::vector<torch::Tensor> UniqueParameters(const torch::nn::Module& module) {
   return unique;
 }
 
+namespace {
+
+// The optimiser's state as bytes (broadcast from rank 0 on resume) and back.
+std::string OptimizerBytes(torch::optim::Optimizer& optimizer) {
+  torch::serialize::OutputArchive archive;
+  optimizer.save(archive);
+  std::ostringstream out;
+  archive.save_to(out);
+  return out.str();
+}
+
+void LoadOptimizerBytes(torch::optim::Optimizer& optimizer, const std::string& bytes) {
+  torch::serialize::InputArchive archive;
+  archive.load_from(bytes.data(), bytes.size());
+  optimizer.load(archive);
+}
+
+std::string StateJson(const TrainingState& s) {
+  return nlohmann::json{{"epoch", s.epoch},
+                        {"step", s.step},
+                        {"data_position", s.data_position},
+                        {"best_metric", s.best_metric},
+                        {"schedule", s.schedule}}
+      .dump();
+}
+
+void StateFromJson(const std::string& text, TrainingState* s) {
+  const nlohmann::json j = nlohmann::json::parse(text);
+  s->epoch = j["epoch"].get<int64_t>();
+  s->step = j["step"].get<int64_t>();
+  s->data_position = j["data_position"].get<int64_t>();
+  s->best_metric = j["best_metric"].get<double>();
+  s->schedule = j["schedule"].get<std::string>();
+}
+
+// CUDA autocast (bfloat16: no loss scaling needed) for the scope of a forward pass.
+class AutocastScope {
+ public:
+  explicit AutocastScope(bool enabled) : enabled_(enabled) {
+    if (!enabled_) return;
+    at::autocast::set_autocast_gpu_dtype(at::kBFloat16);
+    at::autocast::set_enabled(true);
+  }
+  ~AutocastScope() {
+    if (!enabled_) return;
+    at::autocast::set_enabled(false);
+    at::autocast::clear_cache();
+  }
+
+ private:
+  bool enabled_;
+};
+
+}  // namespace
+
 std::vector<EpochSummary> Train(models::PoseNet& model,
                                 BatchSource& source,
                                 const TrainerOptions& options,
-                                const ValidateFn& validate) {
+                                const ValidateFn& validate,
+                                TrainReport* report) {
   options.Check();
   namespace fs = std::filesystem;
-  fs::create_directories(options.run_dir);
+  distributed::ProcessGroup* const group = options.group.get();
+  const int world = group != nullptr ? group->world_size() : 1;
+  const int rank = group != nullptr ? group->rank() : 0;
+  const bool lead = rank == 0;
+  if (options.amp) {
+    SYMFM6D_CHECK(model->parameters().front().is_cuda(),
+                  "train.amp (bfloat16 autocast) needs the model on a CUDA device (--device cuda)");
+  }
+  if (lead) fs::create_directories(options.run_dir);
   const std::string last_path = options.run_dir + "/last.pt",
                     best_path = options.run_dir + "/best.pt";
-  torch::optim::Adam optimizer(UniqueParameters(*model), torch::optim::AdamOptions(options.lr));
+  std::unique_ptr<torch::optim::Optimizer> optimizer_holder;
+  if (options.optimizer == TrainerOptions::Optimizer::kSgd) {
+    optimizer_holder = std::make_unique<torch::optim::SGD>(
+        UniqueParameters(*model), torch::optim::SGDOptions(options.lr).momentum(options.momentum));
+  } else {
+    optimizer_holder = std::make_unique<torch::optim::Adam>(UniqueParameters(*model),
+                                                            torch::optim::AdamOptions(options.lr));
+  }
+  torch::optim::Optimizer& optimizer = *optimizer_holder;
   ReduceOnPlateau::Options plateau_options;
   plateau_options.initial_lr = options.lr;
   plateau_options.factor = options.plateau_factor;
@@ -55,44 +133,113 @@ std::vector<EpochSummary> Train(models::PoseNet& model,
 
   TrainingState state;
   state.architecture = options.architecture;
-  if (options.resume) {
-    SYMFM6D_CHECK(fs::exists(last_path), last_path, ": no checkpoint to resume from");
-    LoadCheckpoint(last_path, *model, &optimizer, &state, options.architecture);
-    RestoreRngState(state);
-    if (options.schedule == TrainerOptions::Schedule::kPlateau && !state.schedule.empty()) {
-      plateau.FromJson(state.schedule);
+  if (options.resume && lead) {
+    bool ok = false;
+    try {
+      SYMFM6D_CHECK(fs::exists(last_path), last_path, ": no checkpoint to resume from");
+      LoadCheckpoint(last_path, *model, &optimizer, &state, options.architecture);
+      RestoreRngState(state);
+      ok = true;
+    } catch (...) {
+      if (group != nullptr) group->AgreeOrThrow(false, "resuming");
+      throw;
     }
+    if (group != nullptr) group->AgreeOrThrow(ok, "resuming");
+  } else if (options.resume) {
+    group->AgreeOrThrow(true, "resuming (rank 0 reads the checkpoint)");
+  }
+  if (options.resume && lead && options.schedule == TrainerOptions::Schedule::kPlateau &&
+      !state.schedule.empty()) {
+    plateau.FromJson(state.schedule);
+  }
+
+  // Data parallelism: one model on every rank (rank 0's), a second group for the gradients.
+  std::shared_ptr<distributed::ProcessGroup> gradient_group;
+  std::unique_ptr<distributed::GradientSync> sync;
+  int64_t sync_bn_layers = 0;
+  if (group != nullptr && world > 1) {
+    std::vector<torch::Tensor> everything = model->parameters();
+    for (const torch::Tensor& b : model->buffers()) everything.push_back(b);
+    group->BroadcastAll(everything, 0);
+    if (options.resume) {
+      std::string bytes = lead ? OptimizerBytes(optimizer) : std::string();
+      group->BroadcastString(&bytes, 0);
+      if (!lead) LoadOptimizerBytes(optimizer, bytes);
+      std::string text = lead ? StateJson(state) : std::string();
+      group->BroadcastString(&text, 0);
+      if (!lead) {
+        StateFromJson(text, &state);
+        if (options.schedule == TrainerOptions::Schedule::kPlateau && !state.schedule.empty())
+          plateau.FromJson(state.schedule);
+      }
+    }
+    gradient_group = group->NewGroup("gradients");
+    distributed::GradientSyncOptions sync_options;
+    sync_options.bucket_mb = options.bucket_mb;
+    sync = std::make_unique<distributed::GradientSync>(UniqueParameters(*model), gradient_group,
+                                                       sync_options);
+    if (options.sync_bn) {
+      std::shared_ptr<distributed::ProcessGroup> bn_group = options.group;
+      sync_bn_layers = models::EnableSyncBatchNorm(
+          *model, [bn_group](torch::Tensor& t) { bn_group->AllReduce(t); });
+    }
+    SYMFM6D_LOG_INFO(
+        "data-parallel training on {} processes ({}): {} gradient bucket(s) of {:.1f} MiB in "
+        "all, batch {} per process = {} per step, {}",
+        world, group->backend(), sync->num_buckets(),
+        static_cast<double>(sync->num_bytes()) / (1024.0 * 1024.0), options.batch_size,
+        options.batch_size * world,
+        sync_bn_layers > 0 ? std::to_string(sync_bn_layers) + " synchronised batch norms"
+                           : std::string("batch norm per process (train.sync_bn: false)"));
+  }
+  if (options.resume) {
     SYMFM6D_LOG_INFO("resumed {} at epoch {}, step {}, sample {}", last_path, state.epoch,
                      state.step, state.data_position);
   }
   const int64_t per_epoch = source.size();
-  SYMFM6D_CHECK(per_epoch >= options.batch_size, "the training set has ", per_epoch,
-                " samples, fewer than train.batch_size = ", options.batch_size);
-  const int64_t batches_per_epoch = per_epoch / options.batch_size;
-  std::ofstream metrics(options.run_dir + "/metrics.jsonl", std::ios::app);
+  const int64_t global_batch = static_cast<int64_t>(options.batch_size) * world;
+  SYMFM6D_CHECK(per_epoch >= global_batch, "the training set has ", per_epoch,
+                " samples, fewer than train.batch_size = ", options.batch_size,
+                world > 1 ? " times " + std::to_string(world) + " processes" : std::string());
+  const int64_t batches_per_epoch = per_epoch / global_batch;
+  std::ofstream metrics;
+  if (lead) metrics.open(options.run_dir + "/metrics.jsonl", std::ios::app);
 
+  TrainReport local_report;
+  local_report.world_size = world;
+  double wait_s_sum = 0;
   std::vector<EpochSummary> summaries;
   for (int64_t epoch = state.epoch; epoch < options.epochs; ++epoch) {
     model->train();
     core::ProgressOptions progress;
-    progress.enabled = options.progress;
+    progress.enabled = options.progress && lead;
     core::ProgressBar bar(
         batches_per_epoch,
         "epoch " + std::to_string(epoch + 1) + "/" + std::to_string(options.epochs), "batch",
         progress);
-    bar.Update(state.data_position / options.batch_size);
+    bar.Update(state.data_position / global_batch);
+    if (world > 1) {
+      // This rank's shard of the epoch, in the order it asks for it.
+      std::vector<int64_t> mine;
+      for (int64_t p = state.data_position; p + global_batch <= per_epoch; p += global_batch) {
+        for (int64_t i = 0; i < options.batch_size; ++i)
+          mine.push_back(p + rank * options.batch_size + i);
+      }
+      source.Plan(epoch, mine);
+    }
     EpochSummary summary;
     summary.epoch = epoch;
     double loss_sum = 0;
     int64_t loss_count = 0;
     core::Timer timer;
     double data_s = 0, compute_s = 0;
-    for (int64_t position = state.data_position; position + options.batch_size <= per_epoch;
-         position += options.batch_size) {
+    for (int64_t position = state.data_position; position + global_batch <= per_epoch;
+         position += global_batch) {
       if (options.max_steps >= 0 && state.step >= options.max_steps) break;
       core::Timer step_timer;
       std::vector<data::Batch> parts;
-      for (int64_t i = position; i < position + options.batch_size; ++i) {
+      const int64_t first = position + rank * options.batch_size;
+      for (int64_t i = first; i < first + options.batch_size; ++i) {
         std::optional<data::Batch> batch = source.Get(epoch, i);
         if (!batch.has_value()) {
           ++summary.skipped;
@@ -102,53 +249,107 @@ std::vector<EpochSummary> Train(models::PoseNet& model,
         }
         parts.push_back(std::move(*batch));
       }
-      state.data_position = position + options.batch_size;
-      if (parts.empty()) continue;
+      state.data_position = position + global_batch;
+      if (world > 1) {
+        // Every rank runs the step or none does (the collectives must match).
+        torch::Tensor empty = torch::full({1}, parts.empty() ? 1.0f : 0.0f,
+                                          torch::TensorOptions().device(group->device()));
+        group->AllReduce(empty);
+        if (empty.cpu().item<float>() > 0) {
+          SYMFM6D_LOG_WARNING(
+              "step at sample {} of epoch {} skipped: a process has no usable "
+              "sample",
+              position, epoch);
+          continue;
+        }
+      } else if (parts.empty()) {
+        continue;
+      }
       const data::Batch batch = data::Collate(parts);
       data_s += step_timer.ElapsedSeconds();
-      step_timer.Restart();
+      const double data_end = step_timer.ElapsedSeconds();
       if (options.schedule == TrainerOptions::Schedule::kCyclic)
         SetLearningRate(optimizer, cyclic.At(state.step));
       optimizer.zero_grad();
-      const models::ModelOutput output = model->forward(batch.input);
-      const double forward_s = step_timer.ElapsedSeconds();
+      models::ModelOutput output;
+      {
+        AutocastScope autocast(options.amp);
+        output = model->forward(batch.input);
+      }
+      if (options.amp) {
+        output.seg_logits = output.seg_logits.to(torch::kFloat);
+        output.kp_offsets = output.kp_offsets.to(torch::kFloat);
+        output.ctr_offsets = output.ctr_offsets.to(torch::kFloat);
+      }
+      const double forward_s = step_timer.ElapsedSeconds() - data_end;
       const losses::LossTerms terms = losses::ComputeLoss(output, batch.targets, options.loss);
-      const double loss = terms.total.item<double>();
-      const double loss_s = step_timer.ElapsedSeconds();
-      SYMFM6D_CHECK(std::isfinite(loss), "training stopped: the loss is ", loss, " at epoch ",
-                    epoch, ", step ", state.step, " (seg ", terms.seg.item<double>(), ", kp ",
-                    terms.kp.item<double>(), ", ctr ", terms.ctr.item<double>(),
-                    "); the last good checkpoint is ", last_path);
-      terms.total.backward();
+      double loss = 0, seg = 0, kp = 0, ctr = 0;
+      distributed::Work terms_work;
+      torch::Tensor global_terms;
+      if (world == 1) {
+        loss = terms.total.item<double>();
+        seg = terms.seg.item<double>();
+        kp = terms.kp.item<double>();
+        ctr = terms.ctr.item<double>();
+        SYMFM6D_CHECK(std::isfinite(loss), "training stopped: the loss is ", loss, " at epoch ",
+                      epoch, ", step ", state.step, " (seg ", seg, ", kp ", kp, ", ctr ", ctr,
+                      "); the last good checkpoint is ", last_path);
+      } else {
+        global_terms = torch::stack({terms.seg.detach(), terms.kp.detach(), terms.ctr.detach()})
+                           .to(torch::kDouble)
+                           .contiguous();
+        terms_work = group->AllReduceAsync(global_terms, "the all-reduce of the loss");
+      }
+      const double loss_s = step_timer.ElapsedSeconds() - data_end;
+      if (sync) sync->Prepare();
+      (world > 1 ? losses::ShardLoss(terms, options.loss, world) : terms.total).backward();
+      if (sync) {
+        sync->Finish();
+        wait_s_sum += sync->last_wait_s();
+        terms_work.Wait();
+        const torch::Tensor t = global_terms.cpu();
+        // The loss of the global batch: the focal term is a mean, the offset terms are sums.
+        seg = t[0].item<double>() / world;
+        kp = t[1].item<double>();
+        ctr = t[2].item<double>();
+        loss = options.loss.seg_weight * seg + options.loss.kp_weight * kp +
+               options.loss.ctr_weight * ctr;
+        SYMFM6D_CHECK(std::isfinite(loss), "training stopped: the loss is ", loss, " at epoch ",
+                      epoch, ", step ", state.step, " (seg ", seg, ", kp ", kp, ", ctr ", ctr,
+                      "; over all ", world, " processes); the last good checkpoint is ", last_path);
+      }
       if (options.clip_grad_norm > 0)
         torch::nn::utils::clip_grad_norm_(UniqueParameters(*model), options.clip_grad_norm);
-      const double backward_s = step_timer.ElapsedSeconds();
+      const double backward_s = step_timer.ElapsedSeconds() - data_end;
       optimizer.step();
       SYMFM6D_LOG_DEBUG(
-          "step {}: forward {:.3f} s, loss {:.3f} s, backward {:.3f} s, optimiser "
+          "step {}: forward {:.3f} s, loss {:.3f} s, backward {:.3f} s{}, optimiser "
           "{:.3f} s",
           state.step + 1, forward_s, loss_s - forward_s, backward_s - loss_s,
-          step_timer.ElapsedSeconds() - backward_s);
-      compute_s += step_timer.ElapsedSeconds();
+          sync ? fmt::format(" (all-reduce wait {:.3f} s, {} of {} buckets sent during it)",
+                             sync->last_wait_s(), sync->last_overlapped(), sync->num_buckets())
+               : std::string(),
+          step_timer.ElapsedSeconds() - data_end - backward_s);
+      compute_s += step_timer.ElapsedSeconds() - data_end;
+      local_report.step_seconds += step_timer.ElapsedSeconds();
+      ++local_report.steps;
       ++state.step;
       loss_sum += loss;
       ++loss_count;
       char postfix[96];
-      std::snprintf(postfix, sizeof(postfix), "loss %.4f  %.2f samples/s", loss,
-                    static_cast<double>(loss_count * options.batch_size) /
-                        std::max(timer.ElapsedSeconds(), 1e-9));
+      std::snprintf(
+          postfix, sizeof(postfix), "loss %.4f  %.2f samples/s", loss,
+          static_cast<double>(loss_count * global_batch) / std::max(timer.ElapsedSeconds(), 1e-9));
       bar.Update(1, postfix);
-      metrics << nlohmann::json{{"epoch", epoch},
-                                {"step", state.step},
-                                {"loss", loss},
-                                {"seg", terms.seg.item<double>()},
-                                {"kp", terms.kp.item<double>()},
-                                {"ctr", terms.ctr.item<double>()}}
-                     .dump()
-              << "\n";
+      if (lead) {
+        metrics << nlohmann::json{{"epoch", epoch}, {"step", state.step}, {"loss", loss},
+                                  {"seg", seg},     {"kp", kp},           {"ctr", ctr}}
+                       .dump()
+                << "\n";
+      }
     }
     bar.Finish();
-    metrics.flush();
+    if (lead) metrics.flush();
     if (loss_count > 0) {
       SYMFM6D_LOG_INFO(
           "epoch {}: {} steps, {:.2f} s per step computing, {:.2f} s per step "
@@ -156,38 +357,82 @@ std::vector<EpochSummary> Train(models::PoseNet& model,
           epoch + 1, loss_count, compute_s / static_cast<double>(loss_count),
           data_s / static_cast<double>(loss_count));
     }
-    const bool epoch_done = state.data_position + options.batch_size > per_epoch;
+    const bool epoch_done = state.data_position + global_batch > per_epoch;
     summary.train_loss = loss_count > 0 ? loss_sum / static_cast<double>(loss_count) : 0.0;
     if (epoch_done) {
       if (validate) {
-        model->eval();
-        std::tie(summary.validation_loss, summary.validation_metric) = validate(model);
-        model->train();
+        if (lead) {
+          model->eval();
+          std::tie(summary.validation_loss, summary.validation_metric) = validate(model);
+          model->train();
+        }
+        if (world > 1) {
+          // The others wait here for rank 0's validation, then apply the same schedule.
+          torch::Tensor result =
+              torch::tensor({summary.validation_loss, summary.validation_metric},
+                            torch::TensorOptions().dtype(torch::kDouble).device(group->device()));
+          group->Broadcast(result, 0);
+          const torch::Tensor r = result.cpu();
+          summary.validation_loss = r[0].item<double>();
+          summary.validation_metric = r[1].item<double>();
+        }
         if (options.schedule == TrainerOptions::Schedule::kPlateau) {
           SetLearningRate(optimizer, plateau.Update(summary.validation_loss));
         }
-        metrics << nlohmann::json{{"epoch", epoch},
-                                  {"validation_loss", summary.validation_loss},
-                                  {"validation_metric", summary.validation_metric}}
-                       .dump()
-                << "\n";
-        metrics.flush();
+        if (lead) {
+          metrics << nlohmann::json{{"epoch", epoch},
+                                    {"validation_loss", summary.validation_loss},
+                                    {"validation_metric", summary.validation_metric}}
+                         .dump()
+                  << "\n";
+          metrics.flush();
+        }
       }
       state.epoch = epoch + 1;
       state.data_position = 0;
     }
     state.schedule = plateau.ToJson();
-    CaptureRngState(&state);
     const bool best = validate && epoch_done && summary.validation_metric > state.best_metric;
     if (best) state.best_metric = summary.validation_metric;
-    SaveCheckpoint(last_path, *model, &optimizer, state);
-    if (best) SaveCheckpoint(best_path, *model, &optimizer, state);
+    if (lead) {
+      CaptureRngState(&state);
+      SaveCheckpoint(last_path, *model, &optimizer, state);
+      if (best) SaveCheckpoint(best_path, *model, &optimizer, state);
+    }
     summaries.push_back(summary);
     SYMFM6D_LOG_INFO(
         "epoch {}: train loss {:.4f}, validation loss {:.4f}, metric {:.2f}, {} skipped", epoch + 1,
         summary.train_loss, summary.validation_loss, summary.validation_metric, summary.skipped);
     if (!epoch_done) break;  // max_steps reached mid-epoch.
   }
+
+  local_report.samples_per_s =
+      local_report.step_seconds > 0
+          ? static_cast<double>(local_report.steps * global_batch) / local_report.step_seconds
+          : 0.0;
+  if (sync) {
+    local_report.buckets = sync->num_buckets();
+    local_report.gradient_mib = static_cast<double>(sync->num_bytes()) / (1024.0 * 1024.0);
+    local_report.allreduce_wait_ms =
+        local_report.steps > 0 ? 1000.0 * wait_s_sum / static_cast<double>(local_report.steps)
+                               : 0.0;
+    local_report.allreduce_ms = 1000.0 * sync->MeasureAllReduce(5);
+    local_report.sync_bn_layers = sync_bn_layers;
+    std::vector<torch::Tensor> everything = UniqueParameters(*model);
+    for (const torch::Tensor& b : model->buffers()) everything.push_back(b);
+    local_report.replica_max_abs_diff = distributed::ReplicaDifference(*group, everything);
+    SYMFM6D_LOG_INFO(
+        "data-parallel: {:.2f} samples/s over {} processes; all-reduce of {:.1f} MiB of "
+        "gradients {:.1f} ms, {:.1f} ms per step not hidden by the backward pass; parameters "
+        "and buffers {} on every rank (max |difference| {:.3g})",
+        local_report.samples_per_s, world, local_report.gradient_mib, local_report.allreduce_ms,
+        local_report.allreduce_wait_ms,
+        local_report.replica_max_abs_diff == 0 ? "identical" : "NOT identical",
+        local_report.replica_max_abs_diff);
+    if (sync_bn_layers > 0) models::EnableSyncBatchNorm(*model, nullptr);
+    group->Barrier();
+  }
+  if (report != nullptr) *report = local_report;
   return summaries;
 }
 

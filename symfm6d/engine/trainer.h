@@ -4,6 +4,7 @@
 #pragma once
 
 #include "symfm6d/data/tensors.h"
+#include "symfm6d/distributed/process_group.h"
 #include "symfm6d/engine/checkpoint.h"
 #include "symfm6d/losses/losses.h"
 #include "symfm6d/models/network.h"
@@ -11,6 +12,7 @@
 #include <torch/torch.h>
 
 #include <functional>
+#include <memory>
 #include <optional>
 #include <string>
 
@@ -26,12 +28,23 @@ class BatchSource {
   /// Sample `index` of epoch `epoch`; implementations derive their randomness from both, so a
   /// resumed run sees the same data.
   virtual std::optional<data::Batch> Get(int64_t epoch, int64_t index) = 0;
+  /// The positions this process will request in `epoch`, in order (in data-parallel training
+  /// its shard of the epoch); sources that prefetch use it. The default ignores it.
+  virtual void Plan(int64_t epoch, const std::vector<int64_t>& positions) {
+    (void)epoch;
+    (void)positions;
+  }
 };
 
 struct TrainerOptions {
   int epochs = 1;
   int batch_size = 1;
   double lr = 1e-4;
+  /// Adam (the references') or SGD with momentum. SGD's update is linear in the gradient, so
+  /// runs whose gradients agree to rounding stay as close (Adam's first steps are about
+  /// lr·sign(g) and turn rounding in near-zero gradients into differences of 2·lr).
+  enum class Optimizer { kAdam, kSgd } optimizer = Optimizer::kAdam;
+  double momentum = 0.9;  ///< kSgd.
   enum class Schedule { kConstant, kCyclic, kPlateau } schedule = Schedule::kConstant;
   double cyclic_max_lr = 1e-3;      ///< kCyclic: triangular between lr and this.
   int64_t cyclic_step_size = 1000;  ///< kCyclic: iterations up (and down).
@@ -44,7 +57,31 @@ struct TrainerOptions {
   bool resume = false;       ///< Continue from run_dir/last.pt.
   bool progress = true;
   int64_t max_steps = -1;  ///< Stop after this many optimiser steps (tests, smoke runs).
+  /// Data-parallel training over `group`'s processes (null: this process alone). batch_size is
+  /// per process; every optimiser step consumes batch_size × world size samples of the epoch's
+  /// order, process r the r-th slice (the same global batch as one process with the product as
+  /// batch size). Parameters and buffers come from rank 0; gradients are averaged by bucketed
+  /// all-reduce during the backward pass; rank 0 alone validates, writes metrics, progress and
+  /// checkpoints; resuming works with any number of processes.
+  std::shared_ptr<distributed::ProcessGroup> group;
+  bool sync_bn = false;     ///< Batch statistics over every process (see models::SyncBatchNorm).
+  double bucket_mb = 25.0;  ///< Gradient bucket size of the all-reduce.
+  bool amp = false;         ///< CUDA: the forward pass under bfloat16 autocast.
   void Check() const;
+};
+
+/// What a Train() call measured.
+struct TrainReport {
+  int world_size = 1;
+  int64_t steps = 0;             ///< Optimiser steps in this call.
+  double step_seconds = 0;       ///< Their wall time (data, compute, communication).
+  double samples_per_s = 0;      ///< Global samples (all processes) per second of step time.
+  double allreduce_wait_ms = 0;  ///< Per step: gradient communication the backward did not hide.
+  double allreduce_ms = 0;  ///< One blocking all-reduce of every gradient bucket (median of 5).
+  int64_t buckets = 0;
+  double gradient_mib = 0;
+  int64_t sync_bn_layers = 0;
+  double replica_max_abs_diff = -1;  ///< After training: max |parameter − rank 0's| (0: equal).
 };
 
 struct EpochSummary {
@@ -59,7 +96,8 @@ struct EpochSummary {
 /// under two names; an optimiser must not step it twice).
 std::vector<torch::Tensor> UniqueParameters(const torch::nn::Module& module);
 
-/// Called after every epoch with the model in eval mode; returns {validation loss, metric}.
+/// Called after every epoch with the model in eval mode; returns {validation loss, metric}. In
+/// data-parallel training only rank 0 calls it (the others wait up to train.dist_timeout_s).
 using ValidateFn = std::function<std::pair<double, double>(models::PoseNet&)>;
 
 /// Trains `model` on `source`. Returns the summaries of the epochs run in this call. Throws when
@@ -67,6 +105,7 @@ using ValidateFn = std::function<std::pair<double, double>(models::PoseNet&)>;
 std::vector<EpochSummary> Train(models::PoseNet& model,
                                 BatchSource& source,
                                 const TrainerOptions& options,
-                                const ValidateFn& validate = nullptr);
+                                const ValidateFn& validate = nullptr,
+                                TrainReport* report = nullptr);
 
 }  // namespace symfm6d::engine

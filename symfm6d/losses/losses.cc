@@ -102,4 +102,11 @@ LossTerms ComputeLoss(const models::ModelOutput& output,
   return terms;
 }
 
+torch::Tensor ShardLoss(const LossTerms& terms, const LossOptions& options, int64_t shards) {
+  SYMFM6D_CHECK(shards >= 1, "ShardLoss: shards must be >= 1, got ", shards);
+  const double n = static_cast<double>(shards);
+  return options.seg_weight * terms.seg +
+         n * (options.kp_weight * terms.kp + options.ctr_weight * terms.ctr);
+}
+
 }  // namespace symfm6d::losses

@@ -57,4 +57,10 @@ LossTerms ComputeLoss(const models::ModelOutput& output,
                       const data::Targets& targets,
                       const LossOptions& options);
 
+/// Data-parallel training: the loss of one of `shards` equal parts of a batch, such that the
+/// average of the parts' gradients (what the gradient all-reduce computes) is the gradient of
+/// ComputeLoss on the whole batch. The focal term is a mean over the batch's points and stays as
+/// it is; the offset terms are sums over the batch's samples and are multiplied by `shards`.
+torch::Tensor ShardLoss(const LossTerms& terms, const LossOptions& options, int64_t shards);
+
 }  // namespace symfm6d::losses

@@ -66,12 +66,12 @@ ConvBnActImpl::ConvBnActImpl(const ConvBnActOptions& options_) : options(options
     auto wrapper = std::make_shared<nn::Module>("symfm6d::models::BatchNormWrapper");
     if (options.dim() == 1) {
       bn1d_ = wrapper->register_module(
-          "bn", nn::BatchNorm1d(nn::BatchNorm1dOptions(options.out_channels())
+          "bn", SyncBatchNorm1d(nn::BatchNorm1dOptions(options.out_channels())
                                     .eps(options.bn_eps())
                                     .momentum(options.bn_momentum())));
     } else {
       bn2d_ = wrapper->register_module(
-          "bn", nn::BatchNorm2d(nn::BatchNorm2dOptions(options.out_channels())
+          "bn", SyncBatchNorm2d(nn::BatchNorm2dOptions(options.out_channels())
                                     .eps(options.bn_eps())
                                     .momentum(options.bn_momentum())));
     }
@@ -173,13 +173,13 @@ nn::Conv1d FoldBatchNorm(const nn::Conv1dImpl& conv, const nn::BatchNorm1dImpl& 
 
 BasicBlockImpl::BasicBlockImpl(int64_t in_planes, int64_t planes, int64_t stride) {
   conv1_ = register_module("conv1", Conv(in_planes, planes, 3, stride, 1, false));
-  bn1_ = register_module("bn1", nn::BatchNorm2d(planes));
+  bn1_ = register_module("bn1", SyncBatchNorm2d(planes));
   conv2_ = register_module("conv2", Conv(planes, planes, 3, 1, 1, false));
-  bn2_ = register_module("bn2", nn::BatchNorm2d(planes));
+  bn2_ = register_module("bn2", SyncBatchNorm2d(planes));
   if (stride != 1 || in_planes != planes) {
     downsample_ = register_module(
         "downsample",
-        nn::Sequential(Conv(in_planes, planes, 1, stride, 0, false), nn::BatchNorm2d(planes)));
+        nn::Sequential(Conv(in_planes, planes, 1, stride, 0, false), SyncBatchNorm2d(planes)));
   }
 }
 
@@ -261,7 +261,7 @@ PspUpsampleImpl::PspUpsampleImpl(int64_t in_channels, int64_t out_channels) {
                                               .mode(torch::kBilinear)
                                               .align_corners(true)),
                              Conv(in_channels, out_channels, 3, 1, 1, true),
-                             nn::BatchNorm2d(out_channels), nn::PReLU(nn::PReLUOptions())));
+                             SyncBatchNorm2d(out_channels), nn::PReLU(nn::PReLUOptions())));
 }
 
 torch::Tensor PspUpsampleImpl::forward(const torch::Tensor& x) { return conv_->forward(x); }

@@ -6,6 +6,7 @@
 #pragma once
 
 #include "symfm6d/models/options.h"
+#include "symfm6d/models/sync_batch_norm.h"
 
 #include <torch/torch.h>
 
@@ -69,8 +70,8 @@ class ConvBnActImpl : public torch::nn::Module {
  private:
   torch::nn::Conv1d conv1d_{nullptr};
   torch::nn::Conv2d conv2d_{nullptr};
-  torch::nn::BatchNorm1d bn1d_{nullptr};
-  torch::nn::BatchNorm2d bn2d_{nullptr};
+  SyncBatchNorm1d bn1d_{nullptr};
+  SyncBatchNorm2d bn2d_{nullptr};
 };
 TORCH_MODULE(ConvBnAct);
 
@@ -102,7 +103,7 @@ class BasicBlockImpl : public torch::nn::Module {
 
  private:
   torch::nn::Conv2d conv1_{nullptr}, conv2_{nullptr};
-  torch::nn::BatchNorm2d bn1_{nullptr}, bn2_{nullptr};
+  SyncBatchNorm2d bn1_{nullptr}, bn2_{nullptr};
   torch::nn::Sequential downsample_{nullptr};
 };
 TORCH_MODULE(BasicBlock);

@@ -213,7 +213,7 @@ PoseNetImpl::PoseNetImpl(const ModelOptions& options) : options_(options) {
   cnn_pre_ = register_module(
       "cnn_pre_stages",
       nn::Sequential(nn::Conv2d(nn::Conv2dOptions(3, 64, 7).stride(2).padding(3).bias(false)),
-                     nn::BatchNorm2d(64), nn::ReLU(),
+                     SyncBatchNorm2d(64), nn::ReLU(),
                      nn::MaxPool2d(nn::MaxPool2dOptions(3).stride(2).padding(1))));
   rndla_pre_ = register_module(
       "rndla_pre_stages", ConvBnAct(RandlaConvOptions(options_.point_features(), 8, /*dim=*/1)));
