@@ -129,8 +129,8 @@ void CheckBop(const DatasetFlags& flags, Report& report) {
         try {
           const io::BopFrame frame = scene->ReadFrame(im_id, true);
           const io::BopImage& image = frame.annotation;
-          const std::string where = scene->dir() + " image " + std::to_string(im_id);
-          if (cv::countNonZero(frame.depth > 0) == 0) report.Problem(where + ": depth is all zero");
+          if (cv::countNonZero(frame.depth > 0) == 0)
+            report.Problem(scene->DepthPath(im_id) + ": depth is all zero");
           for (size_t g = 0; g < image.gt.size(); ++g) {
             const int id = image.gt[g].obj_id;
             ++report.instances[id];

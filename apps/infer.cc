@@ -29,6 +29,7 @@
 #include <opencv2/imgproc.hpp>
 #include <torch/torch.h>
 
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -76,6 +77,9 @@ std::vector<preprocess::ViewInput> ReadPlainViews(const InferFlags& flags) {
   const json cam = ReadJson(flags.camera);
   const double depth_scale_mm =
       cam.contains("depth_scale") ? Number(cam, "depth_scale", flags.camera) : 1.0;
+  SYMFM6D_CHECK(std::isfinite(depth_scale_mm) && depth_scale_mm > 0, flags.camera,
+                ": depth_scale must be a positive finite number (mm per depth unit), got ",
+                depth_scale_mm);
   std::vector<geometry::Rigid3d> world_from_cams(rgb.size());
   if (!flags.cam_poses.empty()) {
     const json poses = ReadJson(flags.cam_poses);
@@ -101,6 +105,12 @@ std::vector<preprocess::ViewInput> ReadPlainViews(const InferFlags& flags) {
     view.depth = io::ReadDepthPng(depth[v], depth_scale_mm / 1000.0);
     SYMFM6D_CHECK(view.rgb.size() == view.depth.size(), rgb[v], " is ", view.rgb.cols, "x",
                   view.rgb.rows, " but ", depth[v], " is ", view.depth.cols, "x", view.depth.rows);
+    // The views of a group share one camera model and are fused point by point: one size.
+    SYMFM6D_CHECK(v == 0 || view.rgb.size() == views[0].rgb.size(), rgb[v], " (view ", v, ") is ",
+                  view.rgb.cols, "x", view.rgb.rows, " but view 0 (", rgb[0], ") is ",
+                  views[0].rgb.cols, "x", views[0].rgb.rows, "; every view must have one size");
+    SYMFM6D_CHECK(cv::countNonZero(view.depth > 0) > 0, depth[v],
+                  ": no depth (every pixel is 0); nothing to estimate");
     view.camera.fx = Number(cam, "fx", flags.camera);
     view.camera.fy = Number(cam, "fy", flags.camera);
     view.camera.cx = Number(cam, "cx", flags.camera);

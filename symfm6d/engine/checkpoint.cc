@@ -225,11 +225,11 @@ void LoadCheckpoint(const std::string& path,
   if (mismatches.size() > shown)
     listed += "\n  ... and " + std::to_string(mismatches.size() - shown) + " more";
   SYMFM6D_CHECK(expected_architecture.empty() || architecture == expected_architecture, path,
-                ": checkpoint of another architecture:\n  file:     ", architecture,
-                "\n  expected: ", expected_architecture,
+                ": checkpoint of another architecture (the file: ", architecture,
+                "; the model: ", expected_architecture, ")",
                 mismatches.empty()
-                    ? std::string("\n  (every tensor has the same shape)")
-                    : "\n" + std::to_string(mismatches.size()) + " tensors do not fit:" + listed);
+                    ? std::string(" (every tensor has the same shape)")
+                    : "; " + std::to_string(mismatches.size()) + " tensors do not fit:" + listed);
   SYMFM6D_CHECK(mismatches.empty(), path, ": the checkpoint does not fit the model (",
                 mismatches.size(), " tensors):", listed);
   {

@@ -22,7 +22,8 @@ T As(const YAML::Node& node, const std::string& key, const std::string& source) 
   try {
     return node.as<T>();
   } catch (const YAML::Exception& e) {
-    SYMFM6D_THROW(source, ": key '", key, "' has the wrong type or value (", e.msg, ")");
+    SYMFM6D_THROW(source, ": key '", key, "' has the wrong type or value (", e.msg,
+                  node.IsScalar() ? ", got '" + node.Scalar() + "'" : std::string(), ")");
   }
 }
 
@@ -238,7 +239,7 @@ void ParseExperimentConfig(const std::string& yaml_text,
   SYMFM6D_CHECK(root.IsMap(), source, ": an experiment configuration must be a YAML mapping");
   const Context context{source, base_dir};
   for (const auto& item : root) {
-    const std::string section = item.first.as<std::string>();
+    const std::string section = As<std::string>(item.first, "(a section name)", source);
     if (section == "model") {
       SetKey("model", item.second, context, config);
       continue;
@@ -249,7 +250,8 @@ void ParseExperimentConfig(const std::string& yaml_text,
       SYMFM6D_THROW(source, ": section '", section, "' must be a mapping");
     }
     for (const auto& entry : item.second) {
-      SetKey(section + "." + entry.first.as<std::string>(), entry.second, context, config);
+      SetKey(section + "." + As<std::string>(entry.first, section + ".(a key name)", source),
+             entry.second, context, config);
     }
   }
 }
@@ -284,7 +286,9 @@ ExperimentConfig LoadExperimentConfig(const std::string& path,
 }
 
 void ExperimentConfig::Check() const {
-  const std::string where = source.empty() ? std::string("config") : source.back();
+  // A check may involve keys from several sources (the file and --set lines): name them all.
+  std::string where = source.empty() ? std::string("config") : source.front();
+  for (size_t i = 1; i < source.size(); ++i) where += " + " + source[i];
   try {
     io::ParseDatasetFormat(data.format, "data.format");
     SYMFM6D_CHECK(data.num_views >= 1, "data.num_views must be >= 1, got ", data.num_views);

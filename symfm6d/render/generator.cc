@@ -2,6 +2,7 @@
 
 #include "symfm6d/core/check.h"
 #include "symfm6d/core/random.h"
+#include "symfm6d/core/text.h"
 
 #include <opencv2/imgproc.hpp>
 #include <yaml-cpp/yaml.h>
@@ -154,7 +155,12 @@ void ApplyMap(const YAML::Node& node,
     const std::string key = entry.first.as<std::string>();
     const std::string full = prefix.empty() ? key : prefix + "." + key;
     const auto it = setters.find(key);
-    SYMFM6D_CHECK(it != setters.end(), what, ": unknown key '", full, "'");
+    if (it == setters.end()) {
+      std::vector<std::string> valid;
+      for (const auto& [name, setter] : setters) valid.push_back(name);
+      SYMFM6D_THROW(what, ": unknown key '", full, "' (did you mean '",
+                    prefix.empty() ? "" : prefix + ".", core::NearestKey(key, valid), "'?)");
+    }
     try {
       it->second(entry.second);
     } catch (const YAML::Exception& e) {

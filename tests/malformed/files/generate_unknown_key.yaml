@@ -1,0 +1,2 @@
+width: 160
+heigth: 120

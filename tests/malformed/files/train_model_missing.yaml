@@ -1,0 +1,1 @@
+model: no_such_model.yaml

@@ -1,0 +1,2 @@
+train:
+  batch_size: 0

@@ -1,0 +1,3 @@
+train:
+  epochs: 2
+  learning_rate: 0.01
