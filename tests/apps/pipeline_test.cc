@@ -8,6 +8,8 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
+#include <map>
 #include <string>
 
 #include "tests/apps/app_test_util.h"
@@ -276,6 +278,111 @@ TEST(Pipeline, KilledTrainingResumesToTheSameResult) {
   const std::vector<double> expected = last_losses(fs::path(whole) / "metrics.jsonl", 3);
   ASSERT_EQ(expected.size(), 3u);
   EXPECT_EQ(last_losses(metrics, 3), expected);
+}
+
+// Every file below `dir` (relative path → bytes).
+std::map<std::string, std::string> FilesBelow(const fs::path& dir) {
+  std::map<std::string, std::string> files;
+  for (const auto& entry : fs::recursive_directory_iterator(dir)) {
+    if (!entry.is_regular_file()) continue;
+    std::ifstream file(entry.path(), std::ios::binary);
+    files[fs::relative(entry.path(), dir).string()] =
+        std::string((std::istreambuf_iterator<char>(file)), std::istreambuf_iterator<char>());
+  }
+  return files;
+}
+
+// SIGKILL the scene generator while it writes a scene: the half-written scene stays hidden in its
+// temporary folder, every visible scene folder is complete, and a re-run with the same arguments
+// completes the set with exactly the bytes of an uninterrupted run.
+TEST(Pipeline, KilledGeneratorLeavesNoHalfSceneAndTheRerunCompletesTheSet) {
+  const fs::path root = FreshDir("symfm6d_generate_kill", true);
+  const std::string args = "--config " + kSource +
+                           "/configs/generate/main.yaml --objects 2,13,19 --objects-min 3 "
+                           "--objects-max 3 --width 640 --height 480 --threads 1 --scenes 6 "
+                           "--seed 3 --out ";
+  const fs::path whole = root / "whole", killed = root / "killed";
+  const RunResult uninterrupted = RunApp("symfm6d_generate", args + whole.string());
+  ASSERT_EQ(uninterrupted.exit_code, 0) << uninterrupted.output;
+
+  const std::string command = std::string(SYMFM6D_APPS_DIR) + "/symfm6d_generate " + args +
+                              killed.string() + " > " + (root / "log").string() + " 2>&1 & echo $!";
+  FILE* pipe = popen(command.c_str(), "r");
+  ASSERT_NE(pipe, nullptr);
+  int pid = 0;
+  ASSERT_EQ(fscanf(pipe, "%d", &pid), 1);
+  pclose(pipe);
+  // Kill once scene 0 is complete and a later scene is half-way through being written: its
+  // temporary folder holds some of its images.
+  const fs::path train = killed / "train";
+  auto half_written = [&] {
+    std::error_code error;
+    if (!fs::is_directory(train / "000000", error)) return false;
+    for (const auto& entry : fs::directory_iterator(train, error)) {
+      const std::string name = entry.path().filename().string();
+      if (name.size() > 4 && name[0] == '.' && name.substr(name.size() - 4) == ".tmp" &&
+          !fs::is_empty(entry.path() / "rgb", error))
+        return true;
+    }
+    return false;
+  };
+  bool caught = false;
+  for (int i = 0; i < 60000 && !caught; ++i) {  // Up to 60 s.
+    caught = half_written();
+    if (!caught) usleep(1000);
+  }
+  ASSERT_EQ(kill(pid, SIGKILL), 0);
+  waitpid(pid, nullptr, 0);
+  ASSERT_TRUE(caught) << "the generator finished before a scene was caught half-written";
+
+  // Visible scene folders are complete (byte-identical to the uninterrupted run's); the scene
+  // being written is only in a hidden temporary.
+  const std::map<std::string, std::string> expected = FilesBelow(whole / "train");
+  int visible = 0, hidden = 0;
+  for (const auto& entry : fs::directory_iterator(train)) {
+    const std::string name = entry.path().filename().string();
+    if (name[0] == '.') {
+      ++hidden;
+      continue;
+    }
+    ++visible;
+    const std::map<std::string, std::string> got = FilesBelow(entry.path());
+    size_t expected_files = 0;
+    for (const auto& [path, bytes] : expected) {
+      if (path.rfind(name + "/", 0) != 0) continue;
+      ++expected_files;
+      const auto it = got.find(path.substr(name.size() + 1));
+      ASSERT_TRUE(it != got.end()) << "scene " << name << " lacks " << path;
+      EXPECT_TRUE(it->second == bytes) << path << " differs from the uninterrupted run's";
+    }
+    EXPECT_EQ(got.size(), expected_files) << "scene " << name;
+  }
+  EXPECT_GE(visible, 1);
+  EXPECT_LT(visible, 6) << "killed after the last scene";
+  EXPECT_EQ(hidden, 1);
+
+  // The re-run removes the temporary, writes the missing scenes and ends with the same set.
+  const RunResult rerun = RunApp("symfm6d_generate", args + killed.string());
+  ASSERT_EQ(rerun.exit_code, 0) << rerun.output;
+  EXPECT_NE(rerun.output.find("removed 1 half-written scene"), std::string::npos) << rerun.output;
+  EXPECT_NE(rerun.output.find(std::to_string(visible) + " of 6 scenes already written"),
+            std::string::npos)
+      << rerun.output;
+  const std::map<std::string, std::string> completed = FilesBelow(train);
+  ASSERT_EQ(completed.size(), expected.size());
+  for (const auto& [path, bytes] : expected) {
+    const auto it = completed.find(path);
+    ASSERT_TRUE(it != completed.end()) << path;
+    EXPECT_TRUE(it->second == bytes) << path << " differs from the uninterrupted run's";
+  }
+  auto bytes_of = [](const fs::path& path) {
+    std::ifstream file(path, std::ios::binary);
+    return std::string((std::istreambuf_iterator<char>(file)), std::istreambuf_iterator<char>());
+  };
+  for (const char* file : {"models/models_info.json", "models/obj_000002.ply", "camera.json"}) {
+    EXPECT_FALSE(bytes_of(killed / file).empty()) << file;
+    EXPECT_TRUE(bytes_of(killed / file) == bytes_of(whole / file)) << file;
+  }
 }
 
 }  // namespace
