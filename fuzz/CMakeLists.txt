@@ -18,3 +18,8 @@ symfm6d_add_fuzzer(fuzz_mesh_obj DEPS symfm6d_mesh)
 symfm6d_add_fuzzer(fuzz_ycb_meta DEPS symfm6d_io)
 symfm6d_add_fuzzer(fuzz_image DEPS symfm6d_io)
 symfm6d_add_fuzzer(fuzz_scene_config DEPS symfm6d_render)
+# The experiment config loader lives in the torch-linking engine layer: this target builds the
+# torch layers with clang against Debian's GCC-built LibTorch (same libstdc++ ABI).
+symfm6d_add_fuzzer(fuzz_experiment_config DEPS symfm6d_engine)
+target_compile_definitions(fuzz_experiment_config PRIVATE
+  SYMFM6D_CONFIG_DIR="${PROJECT_SOURCE_DIR}/configs/train")

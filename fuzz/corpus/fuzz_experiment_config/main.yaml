@@ -1,0 +1,26 @@
+# The main job (scripts/main.sh): the CPU configuration of the network trained on the small
+# generated benchmark of configs/generate/main.yaml, sized to train in about 15 minutes on a
+# 2-core machine. Keys and defaults: configs/train/default.yaml.
+model: ../model/cpu_small.yaml
+
+data:
+  dataset: out/main/data      # written by symfm6d_generate in scripts/main.sh
+  num_views: 3
+  points_per_view: 1024       # 160x120 views: about 1 in 19 pixels, as the reference's 1 in 24
+  min_points: 200
+  workers: 1                  # one loader thread next to the network's threads
+
+train:
+  epochs: 3
+  batch_size: 1
+  lr: 0.001
+  schedule: cyclic            # FFB6D's triangular schedule
+  cyclic_max_lr: 0.003
+  cyclic_step_size: 150
+  clip_grad_norm: 10
+
+loss:
+  symmetry_aware: true
+
+eval:
+  overlays: 6
