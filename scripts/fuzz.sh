@@ -5,7 +5,8 @@
 #   bash scripts/fuzz.sh fuzz_bop_scene 60
 #   bash scripts/fuzz.sh fuzz_bop_scene 0 < crash-file     (0 s: replay one input from stdin)
 # Targets: fuzz_models_info fuzz_bop_scene fuzz_mesh_ply fuzz_mesh_obj fuzz_ycb_meta fuzz_image
-#          fuzz_scene_config. Extra arguments go to libFuzzer (e.g. -jobs=2, -dict=...).
+#          fuzz_scene_config fuzz_experiment_config. Extra arguments go to libFuzzer (e.g. -jobs=2,
+#          -dict=...).
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 TARGET="${1:?usage: fuzz.sh TARGET SECONDS [libFuzzer flags]}"
