@@ -80,9 +80,12 @@ std::map<int, geometry::BopModelInfo> WriteModelSet(std::vector<ModelEntry>& ent
     char file[32];
     std::snprintf(file, sizeof(file), "obj_%06d.ply", entry.id);
     WriteBopPly(entry.mesh, (models / file).string());
-    WriteKeypointFiles(
-        kps.string(), entry.name,
-        FpsKeypoints(entry.mesh, options.num_keypoints, options.num_samples, options.seed));
+    const ObjectKeypoints keypoints =
+        FpsKeypoints(entry.mesh, options.num_keypoints, options.num_samples, options.seed);
+    // The reference's names, and the names the BOP loader reads (data/dataset.h).
+    WriteKeypointFiles(kps.string(), entry.name, keypoints);
+    std::snprintf(file, sizeof(file), "obj_%06d", entry.id);
+    WriteKeypointFiles((models / "kps").string(), file, keypoints);
     infos[entry.id] = ComputeBopModelInfo(entry.mesh, entry.symmetry);
   }
   WriteBopModelsInfo((models / "models_info.json").string(), infos);

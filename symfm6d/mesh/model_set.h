@@ -38,9 +38,11 @@ struct ModelSetOptions {
 };
 
 /// Writes `{out}/models/obj_{id:06d}.ply` (BOP PLY in mm, textures beside),
-/// `{out}/models/models_info.json`, and `{out}/kps/{name}_{K}_kps.txt`, `{name}_corners.txt`,
-/// `{name}_center.txt` (metres). With discover_symmetries, entries with an empty symmetry are
-/// given the discovered one (in `entries`, too). Returns the models_info records by id.
+/// `{out}/models/models_info.json`, the keypoint files `{out}/kps/{name}_{K}_kps.txt`,
+/// `{name}_corners.txt`, `{name}_center.txt` (metres; the reference's names) and the same as
+/// `{out}/models/kps/obj_{id:06d}_{K}_kps.txt` etc. (read by data::LoadBopObjectModels). With
+/// discover_symmetries, entries with an empty symmetry are given the discovered one (in `entries`,
+/// too). Returns the models_info records by id.
 std::map<int, geometry::BopModelInfo> WriteModelSet(std::vector<ModelEntry>& entries,
                                                     const std::string& out,
                                                     const ModelSetOptions& options = {});

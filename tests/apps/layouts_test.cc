@@ -1,8 +1,9 @@
 // The YCB-Video and MV-YCB layouts end to end through the apps: symfm6d_generate writes them,
 // symfm6d_dataset checks and draws them, symfm6d_train and symfm6d_eval run on them
-// (data.format).
+// (data.format); and symfm6d_objects, which prepares the object models of a dataset.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <string>
@@ -132,6 +133,52 @@ TEST(Layouts, MvYcbGenerateCheckShow) {
   EXPECT_EQ(bad.exit_code, 1) << bad.output;
   EXPECT_NE(bad.output.find("sequence000000001/poses/pose0052.yaml"), std::string::npos)
       << bad.output;
+}
+
+// symfm6d_objects: the built-in objects written as a model set, read back as a folder of
+// meshes in millimetres, their symmetries found again, keypoints where training reads them.
+TEST(Objects, BuiltinThenPrepareFindsTheSymmetriesAgain) {
+  const fs::path root = FreshDir("symfm6d_objects_app", true);
+  const std::string builtin = (root / "builtin").string(), mine = (root / "mine").string();
+  RunResult run = RunApp("symfm6d_objects", "builtin --objects 2,13,19 --out " + builtin);
+  ASSERT_EQ(run.exit_code, 0) << run.output;
+  run = RunApp("symfm6d_objects",
+               "prepare " + builtin + "/models --scale 0.001 --discover-symmetries --out " + mine);
+  ASSERT_EQ(run.exit_code, 0) << run.output;
+  const nlohmann::json truth = ReadJson(fs::path(builtin) / "models/models_info.json");
+  const nlohmann::json found = ReadJson(fs::path(mine) / "models/models_info.json");
+  // The printed box has none, the bowl a continuous axis, the clamp one two-fold rotation.
+  EXPECT_FALSE(found["2"].contains("symmetries_continuous") ||
+               found["2"].contains("symmetries_discrete"))
+      << found["2"].dump();
+  ASSERT_TRUE(found["13"].contains("symmetries_continuous")) << found["13"].dump();
+  const auto& axis = found["13"]["symmetries_continuous"][0]["axis"];
+  const auto& true_axis = truth["13"]["symmetries_continuous"][0]["axis"];
+  double dot = 0;
+  for (int i = 0; i < 3; ++i) dot += axis[i].get<double>() * true_axis[i].get<double>();
+  EXPECT_GT(std::abs(dot), std::cos(1.0 * M_PI / 180));  // Within 1 degree.
+  ASSERT_TRUE(found["19"].contains("symmetries_discrete")) << found["19"].dump();
+  EXPECT_EQ(found["19"]["symmetries_discrete"].size(), 1u);
+  EXPECT_NEAR(found["13"]["diameter"].get<double>(), truth["13"]["diameter"].get<double>(), 0.5);
+  // Keypoints under the loader's and the reference's names, 8 lines each.
+  for (const fs::path file : {fs::path(mine) / "models/kps/obj_000019_8_kps.txt",
+                              fs::path(mine) / "kps/obj_000019_8_kps.txt"}) {
+    std::ifstream in(file);
+    int lines = 0;
+    for (std::string line; std::getline(in, line);) lines += !line.empty();
+    EXPECT_EQ(lines, 8) << file;
+  }
+  // Bad input: a folder without meshes, a bad scale.
+  fs::create_directories(root / "empty");
+  run = RunApp("symfm6d_objects",
+               "prepare " + (root / "empty").string() + " --out " + (root / "x").string());
+  EXPECT_EQ(run.exit_code, 1);
+  EXPECT_NE(run.output.find((root / "empty").string()), std::string::npos) << run.output;
+  run = RunApp("symfm6d_objects",
+               "prepare " + builtin + "/models --scale 0 --out " + (root / "x").string());
+  EXPECT_EQ(run.exit_code, 1);
+  EXPECT_NE(run.output.find("--scale"), std::string::npos) << run.output;
+  EXPECT_FALSE(fs::exists(root / "x"));
 }
 
 }  // namespace

@@ -8,6 +8,8 @@
 #include <filesystem>
 #include <fstream>
 
+#include <unistd.h>
+
 namespace symfm6d::engine {
 namespace {
 
@@ -75,7 +77,10 @@ struct RunDirs {
 };
 RunDirs g_run_dirs;
 
-TrainerOptions Options(const std::string& run_dir) {
+// `name` with this process's id, so that concurrent runs of the suite (a Release and a sanitizer
+// build, say) never share a run directory.
+TrainerOptions Options(const std::string& name) {
+  const std::string run_dir = name + "." + std::to_string(::getpid());
   g_run_dirs.dirs.push_back(run_dir);
   TrainerOptions options;
   options.epochs = 2;
