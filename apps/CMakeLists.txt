@@ -24,7 +24,7 @@ symfm6d_add_app(symfm6d_pose_demo SOURCES pose_demo.cc DEPS symfm6d_eval symfm6d
 symfm6d_add_app(symfm6d_bench SOURCES bench.cc DEPS symfm6d_eval symfm6d_preprocess symfm6d_tensor symfm6d_models TORCH)
 symfm6d_add_app(symfm6d_export SOURCES export.cc DEPS symfm6d_models symfm6d_tensor TORCH)
 symfm6d_add_app(symfm6d_generate SOURCES generate.cc DEPS symfm6d_render)
-symfm6d_add_app(symfm6d_objects SOURCES objects.cc DEPS symfm6d_mesh)
+symfm6d_add_app(symfm6d_objects SOURCES objects.cc DEPS symfm6d_render)
 symfm6d_add_app(symfm6d_train SOURCES train.cc DEPS symfm6d_engine TORCH)
 symfm6d_add_app(symfm6d_eval_app SOURCES eval.cc DEPS symfm6d_engine TORCH OUTPUT_NAME symfm6d_eval)
 symfm6d_add_app(symfm6d_infer SOURCES infer.cc DEPS symfm6d_engine TORCH)

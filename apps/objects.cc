@@ -1,11 +1,13 @@
 // symfm6d_objects: prepare object models for training, from your own meshes or the built-in set.
 //
 //   symfm6d_objects prepare MESH_DIR --out DATASET [--scale 0.001] [--keypoints 8]
-//       [--discover-symmetries] [--samples 10000]
+//       [--discover-symmetries] [--samples 10000] [--keypoint-method sift-fps|fps]
 //   symfm6d_objects builtin --out DATASET [--extras] [--objects 1,13,21]
 //
 // Writes DATASET/models/obj_{id:06d}.ply (BOP PLY, mm, textures beside), models_info.json
-// (diameter, box, symmetries in BOP form), the FPS keypoints, bounding-box corners and centre
+// (diameter, box, symmetries in BOP form), the keypoints (SIFT-FPS as FFB6D, render/keypoints.h,
+// falling back to FPS on the surface for featureless meshes; or plain FPS), bounding-box corners
+// and centre
 // as DATASET/models/kps/obj_{id:06d}_{K}_kps.txt (what training reads) and under the reference's
 // names DATASET/kps/{name}_{K}_kps.txt, {name}_corners.txt, {name}_center.txt (metres).
 // prepare reads every .ply/.obj/.off/.stl of MESH_DIR (ids from obj_NNNNNN names, else the
@@ -19,10 +21,12 @@
 #include "symfm6d/core/timer.h"
 #include "symfm6d/mesh/builtin_objects.h"
 #include "symfm6d/mesh/model_set.h"
+#include "symfm6d/render/keypoints.h"
 
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -38,6 +42,7 @@ struct ObjectsFlags {
   int keypoints = 8;
   int samples = 10000;
   bool discover = false;
+  std::string keypoint_method = "sift-fps";
   bool extras = false;
   std::string objects;
 };
@@ -66,16 +71,40 @@ void Write(std::vector<mesh::ModelEntry>& entries,
   options.seed = common.seed;
   options.discover_symmetries = flags.discover;
   options.discovery.seed = common.seed;
+  SYMFM6D_CHECK(flags.keypoint_method == "sift-fps" || flags.keypoint_method == "fps",
+                "--keypoint-method must be sift-fps or fps, got '", flags.keypoint_method, "'");
+  std::map<int, std::string> keypoint_notes;
+  if (flags.keypoint_method == "sift-fps") {
+    options.keypoints = [&](const mesh::ModelEntry& entry) {
+      render::SiftFpsOptions sift;
+      sift.num_keypoints = flags.keypoints;
+      sift.fps_samples = flags.samples;
+      sift.min_sift_points = std::max(sift.min_sift_points, flags.keypoints);
+      sift.seed = common.seed;
+      const render::SiftFpsResult result = render::SiftFpsKeypoints(entry.mesh, sift);
+      keypoint_notes[entry.id] =
+          result.fell_back ? "FPS (" + std::to_string(result.sift_points) + " SIFT points)"
+                           : "SIFT-FPS of " + std::to_string(result.sift_points);
+      if (result.fell_back) {
+        SYMFM6D_LOG_WARNING("{}: only {} SIFT points (featureless texture?): FPS on the surface",
+                            entry.name, result.sift_points);
+      }
+      return result.keypoints;
+    };
+  }
   core::Timer timer;
   const std::map<int, geometry::BopModelInfo> infos =
       mesh::WriteModelSet(entries, flags.out, options);
   std::printf(
-      "| id | name | vertices | diameter mm | size mm | symmetry |\n|--:|:--|--:|--:|:--|:--|\n");
+      "| id | name | vertices | diameter mm | size mm | symmetry | keypoints |\n"
+      "|--:|:--|--:|--:|:--|:--|:--|\n");
   for (const mesh::ModelEntry& entry : entries) {
     const geometry::BopModelInfo& info = infos.at(entry.id);
-    std::printf("| %d | %s | %d | %.1f | %.0f x %.0f x %.0f | %s |\n", entry.id, entry.name.c_str(),
-                entry.mesh.num_vertices(), info.diameter_mm, info.size_mm.x(), info.size_mm.y(),
-                info.size_mm.z(), SymmetryText(entry.symmetry).c_str());
+    const auto note = keypoint_notes.find(entry.id);
+    std::printf("| %d | %s | %d | %.1f | %.0f x %.0f x %.0f | %s | %s |\n", entry.id,
+                entry.name.c_str(), entry.mesh.num_vertices(), info.diameter_mm, info.size_mm.x(),
+                info.size_mm.y(), info.size_mm.z(), SymmetryText(entry.symmetry).c_str(),
+                note == keypoint_notes.end() ? "FPS" : note->second.c_str());
     if (info.diameter_mm < 10 || info.diameter_mm > 2000) {
       SYMFM6D_LOG_WARNING(
           "{}: diameter {:.1f} mm is unusual for a tabletop object; is --scale "
@@ -139,7 +168,10 @@ int main(int argc, char** argv) {
         ->required();
     sub->add_option("--keypoints", flags.keypoints, "FPS keypoints per object")
         ->capture_default_str();
-    sub->add_option("--samples", flags.samples, "surface samples the keypoints are chosen from")
+    sub->add_option("--samples", flags.samples, "surface samples of the FPS keypoints")
+        ->capture_default_str();
+    sub->add_option("--keypoint-method", flags.keypoint_method,
+                    "sift-fps (FFB6D's: SIFT points of 60 renderings, then FPS) or fps")
         ->capture_default_str();
   }
   return RunApp(&app, argc, argv, [&] {

@@ -81,7 +81,9 @@ std::map<int, geometry::BopModelInfo> WriteModelSet(std::vector<ModelEntry>& ent
     std::snprintf(file, sizeof(file), "obj_%06d.ply", entry.id);
     WriteBopPly(entry.mesh, (models / file).string());
     const ObjectKeypoints keypoints =
-        FpsKeypoints(entry.mesh, options.num_keypoints, options.num_samples, options.seed);
+        options.keypoints
+            ? options.keypoints(entry)
+            : FpsKeypoints(entry.mesh, options.num_keypoints, options.num_samples, options.seed);
     // The reference's names, and the names the BOP loader reads (data/dataset.h).
     WriteKeypointFiles(kps.string(), entry.name, keypoints);
     std::snprintf(file, sizeof(file), "obj_%06d", entry.id);

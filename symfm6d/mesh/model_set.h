@@ -4,9 +4,11 @@
 #pragma once
 
 #include "symfm6d/geometry/symmetry.h"
+#include "symfm6d/mesh/keypoints.h"
 #include "symfm6d/mesh/mesh.h"
 #include "symfm6d/mesh/symmetry_discovery.h"
 
+#include <functional>
 #include <map>
 #include <string>
 #include <vector>
@@ -29,7 +31,10 @@ struct ModelEntry {
 std::vector<ModelEntry> ReadModelFolder(const std::string& folder, double unit_scale = 1.0);
 
 struct ModelSetOptions {
-  int num_keypoints = 8;    ///< FPS keypoints per object (the reference uses 8).
+  int num_keypoints = 8;  ///< FPS keypoints per object (the reference uses 8).
+  /// When set, computes each object's keypoints instead of FPS on the surface (for example
+  /// render::SiftFpsKeypoints, which needs the renderer above this layer).
+  std::function<ObjectKeypoints(const ModelEntry&)> keypoints;
   int num_samples = 10000;  ///< Surface samples the keypoints are chosen from.
   uint64_t seed = 0;
   /// Run symmetry discovery for entries whose symmetry is empty.
