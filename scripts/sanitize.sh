@@ -5,8 +5,8 @@
 #   bash scripts/sanitize.sh --fast    only the non-torch test binaries (core, geometry, eval,
 #                                      preprocess, io, mesh, render)
 #   bash scripts/sanitize.sh --ci      the part scripts/test.sh (and so CI) runs: core, geometry,
-#                                      eval, preprocess, io (mesh and render take ~100 s per test
-#                                      under ASan on 2 cores)
+#                                      eval, preprocess, io (mesh and render add ~3 min of
+#                                      tests under ASan on 2 cores, kept out of CI)
 #   JOBS=1 bash scripts/sanitize.sh --fast -R BopScene    extra arguments go to ctest
 # Any sanitizer report stops the test binary (halt_on_error) and fails its test. Leak detection
 # is on: Debian's LibTorch (ATen, nn modules, autograd, Adam, the intra-op pool) reports no leaks
