@@ -207,6 +207,7 @@ void RunInfer(const CommonFlags& common, const InferFlags& flags) {
   }
   for (preprocess::ViewInput& v : views) v.object_index.release();
 
+  config.CheckPointsForViews(static_cast<int>(views.size()));
   core::Timer timer;
   preprocess::SampleOptions sample_options = config.DatasetOptionsFor("", false, 0).sample;
   std::mt19937_64 rng(common.seed);

@@ -302,18 +302,7 @@ void ExperimentConfig::Check() const {
     SYMFM6D_CHECK(data.objects.num_keypoints == model.options.n_keypoints(), "data.num_keypoints (",
                   data.objects.num_keypoints, ") must equal the model's n_keypoints (",
                   model.options.n_keypoints(), ")");
-    {
-      // The point pyramid keeps 1/sub_sampling per layer; the last layer needs knn points.
-      const preprocess::PyramidOptions& pyramid = data.sample.pyramid;
-      int64_t last = static_cast<int64_t>(data.num_views) * data.sample.sampling.points_per_view;
-      for (int i = 1; i < pyramid.num_layers; ++i) last /= pyramid.sub_sampling;
-      SYMFM6D_CHECK(last >= model.options.knn(),
-                    "data.points_per_view = ", data.sample.sampling.points_per_view, " with ",
-                    data.num_views, " view(s) leaves ", last,
-                    " points in the last RandLA-Net layer, fewer than "
-                    "knn = ",
-                    model.options.knn(), "; use more points per view");
-    }
+    CheckPointsForViews(data.num_views);
     data.sample.Check();
     data.augmentation.Check();
     data.camera_noise.Check();
@@ -333,6 +322,18 @@ void ExperimentConfig::Check() const {
   } catch (const core::Error& e) {
     SYMFM6D_THROW(where, ": ", e.what());
   }
+}
+
+void ExperimentConfig::CheckPointsForViews(int num_views) const {
+  // The point pyramid keeps 1/sub_sampling per layer; the last layer needs knn points.
+  const preprocess::PyramidOptions& pyramid = data.sample.pyramid;
+  int64_t last = static_cast<int64_t>(num_views) * data.sample.sampling.points_per_view;
+  for (int i = 1; i < pyramid.num_layers; ++i) last /= pyramid.sub_sampling;
+  SYMFM6D_CHECK(last >= model.options.knn(),
+                "data.points_per_view = ", data.sample.sampling.points_per_view, " with ",
+                num_views, " view(s) leaves ", last,
+                " points in the last RandLA-Net layer, fewer than knn = ", model.options.knn(),
+                "; use more points per view (--set data.points_per_view=...)");
 }
 
 data::DatasetOptions ExperimentConfig::DatasetOptionsFor(const std::string& split,

@@ -64,6 +64,10 @@ struct ExperimentConfig {
                                          bool training,
                                          uint64_t seed) const;
   void Check() const;
+  /// Throws naming data.points_per_view when `num_views` views of it leave fewer points in the
+  /// last RandLA-Net layer than the model's knn (Check does this for data.num_views; inference
+  /// may run on fewer views).
+  void CheckPointsForViews(int num_views) const;
 };
 
 /// The architecture string written into checkpoints: the registry name and every option that

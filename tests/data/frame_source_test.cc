@@ -213,7 +213,9 @@ TEST_F(FrameSourceTest, ObjectModelsAgreeAcrossLayouts) {
       const ObjectModel& model = models.at(id);
       const ObjectModel& reference = bop.at(id);
       for (const render::CatalogueObject& object : *catalogue_) {
-        if (object.obj_id == id) EXPECT_EQ(model.name, object.name);
+        if (object.obj_id == id) {
+          EXPECT_EQ(model.name, object.name);
+        }
       }
       EXPECT_EQ(model.keypoints_in_obj.cols(), 8);
       // The centre from {name}_corners.txt is the mesh's bounding-box centre.

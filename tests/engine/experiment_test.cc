@@ -121,6 +121,19 @@ TEST(ExperimentConfig, TheShippedConfigsLoad) {
   }
 }
 
+// Inference may use fewer views than training: the point budget is checked per view count, with
+// a message that names the key to change.
+TEST(ExperimentConfig, TooFewPointsForTheViewsNameTheKey) {
+  const ExperimentConfig config =
+      LoadExperimentConfig(std::string(SYMFM6D_SOURCE_DIR) + "/configs/train/main.yaml",
+                           {"data.points_per_view=512", "data.num_views=3"});
+  EXPECT_NO_THROW(config.CheckPointsForViews(3));  // 3 * 512 / 64 = 24 points >= knn 16.
+  const std::string error = ErrorOf([&] { config.CheckPointsForViews(1); });
+  EXPECT_NE(error.find("data.points_per_view = 512 with 1 view(s) leaves 8 points"),
+            std::string::npos)
+      << error;
+}
+
 TEST(ExperimentConfig, EveryKeyHasADocumentedDefault) {
   // configs/train/default.yaml documents every key: parse it and compare the key lists.
   // Model keys are documented in configs/model/*.yaml.
