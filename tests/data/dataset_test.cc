@@ -20,6 +20,7 @@
 #include <sstream>
 #include <string>
 
+#include "tests/testing/error_matchers.h"
 #include <unistd.h>
 
 namespace symfm6d::data {
@@ -42,17 +43,6 @@ void WriteText(const std::string& path, const std::string& text) {
   std::ofstream out(path, std::ios::trunc);
   out << text;
 }
-
-// Expects `statement` to throw core::Error whose message contains `needle`.
-#define EXPECT_ERROR_NAMING(statement, needle)                                              \
-  do {                                                                                      \
-    try {                                                                                   \
-      statement;                                                                            \
-      ADD_FAILURE() << "no error thrown, expected one naming " << (needle);                 \
-    } catch (const core::Error& error) {                                                    \
-      EXPECT_NE(std::string(error.what()).find(needle), std::string::npos) << error.what(); \
-    }                                                                                       \
-  } while (false)
 
 class DatasetTest : public ::testing::Test {
  protected:

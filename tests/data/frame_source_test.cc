@@ -22,6 +22,7 @@
 #include <map>
 #include <string>
 
+#include "tests/testing/error_matchers.h"
 #include <unistd.h>
 
 namespace symfm6d::data {
@@ -31,16 +32,6 @@ namespace fs = std::filesystem;
 using io::DatasetFormat;
 
 const std::vector<int> kObjectIds = {2, 13, 19, 21};  // Box, bowl, clamp, foam brick.
-
-#define EXPECT_ERROR_NAMING(statement, needle)                                              \
-  do {                                                                                      \
-    try {                                                                                   \
-      statement;                                                                            \
-      ADD_FAILURE() << "no error thrown, expected one naming " << (needle);                 \
-    } catch (const core::Error& error) {                                                    \
-      EXPECT_NE(std::string(error.what()).find(needle), std::string::npos) << error.what(); \
-    }                                                                                       \
-  } while (false)
 
 class FrameSourceTest : public ::testing::Test {
  protected:
