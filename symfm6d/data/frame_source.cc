@@ -175,34 +175,21 @@ class YcbFrameSource final : public FrameSource {
   // Every {item}-meta.mat under data/XXXX/ and data_syn/, sorted.
   static std::vector<std::string> ScanItems(const std::string& root) {
     std::vector<std::string> items;
-    const std::string suffix = "-meta.mat";
-    auto scan = [&](const fs::path& dir, const std::string& prefix) {
-      std::error_code error;
-      if (!fs::is_directory(dir, error)) return;
-      for (const fs::directory_entry& entry : fs::directory_iterator(dir)) {
-        const std::string name = entry.path().filename().string();
-        if (name.size() <= suffix.size() ||
-            name.compare(name.size() - suffix.size(), suffix.size(), suffix) != 0) {
-          continue;
-        }
-        const std::string frame = name.substr(0, name.size() - suffix.size());
-        if (frame.size() <= 9 &&
-            std::all_of(frame.begin(), frame.end(), [](char c) { return c >= '0' && c <= '9'; })) {
-          items.push_back(prefix + frame);
-        }
-      }
-    };
     std::error_code error;
     const fs::path data = fs::path(root) / "data";
     if (fs::is_directory(data, error)) {
       for (const fs::directory_entry& video : fs::directory_iterator(data)) {
         const std::string name = video.path().filename().string();
         if (video.is_directory() && name.size() == 4 && name[0] != '.') {
-          scan(video.path(), "data/" + name + "/");
+          for (std::string& item : io::ListYcbFolderItems(root, "data/" + name)) {
+            items.push_back(std::move(item));
+          }
         }
       }
     }
-    scan(fs::path(root) / "data_syn", "data_syn/");
+    for (std::string& item : io::ListYcbFolderItems(root, "data_syn")) {
+      items.push_back(std::move(item));
+    }
     std::sort(items.begin(), items.end());
     return items;
   }

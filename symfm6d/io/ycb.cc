@@ -5,6 +5,7 @@
 #include "symfm6d/io/image_io.h"
 #include "symfm6d/io/text_io.h"
 
+#include <algorithm>
 #include <cctype>
 #include <filesystem>
 
@@ -83,6 +84,26 @@ std::vector<geometry::Rigid3d> YcbCam0FromCams(const std::vector<YcbFrame>& view
     world_from_cams.push_back(view.meta.cam_from_world->Inverse());
   }
   return geometry::Cam0FromCams(world_from_cams);
+}
+
+std::vector<std::string> ListYcbFolderItems(const std::string& root, const std::string& folder) {
+  std::vector<std::string> items;
+  const std::filesystem::path dir = std::filesystem::path(root) / folder;
+  std::error_code error;
+  if (!std::filesystem::is_directory(dir, error)) return items;
+  const std::string suffix = "-meta.mat";
+  for (const std::filesystem::directory_entry& entry : std::filesystem::directory_iterator(dir)) {
+    const std::string name = entry.path().filename().string();
+    if (name.size() <= suffix.size() ||
+        name.compare(name.size() - suffix.size(), suffix.size(), suffix) != 0) {
+      continue;
+    }
+    const std::string frame = name.substr(0, name.size() - suffix.size());
+    if (frame.size() <= 9 && AllDigits(frame, 0, frame.size()))
+      items.push_back(folder + "/" + frame);
+  }
+  std::sort(items.begin(), items.end());
+  return items;
 }
 
 std::vector<std::string> ReadYcbItemList(const std::string& path) {

@@ -66,6 +66,11 @@ std::vector<geometry::Rigid3d> YcbCam0FromCams(const std::vector<YcbFrame>& view
 /// malformed item.
 std::vector<std::string> ReadYcbItemList(const std::string& path);
 
+/// The items of one folder of ROOT on disk, `folder` being "data/XXXX" or "data_syn": every
+/// {frame}-meta.mat with an all-digit frame number, as "folder/frame", sorted. Empty when the
+/// folder does not exist.
+std::vector<std::string> ListYcbFolderItems(const std::string& root, const std::string& folder);
+
 /// keyframe.txt ("0048/000001" per line), returned as items "data/0048/000001". Also reads the
 /// dataset's image_sets/*.txt lists, which use the same "XXXX/YYYYYY" form.
 std::vector<std::string> ReadYcbKeyframes(const std::string& path);

@@ -4,6 +4,7 @@
 #include "symfm6d/core/file_io.h"
 #include "symfm6d/io/bop.h"
 #include "symfm6d/io/mvycb.h"
+#include "symfm6d/io/ycb.h"
 #include "symfm6d/io/ycb_meta.h"
 #include "symfm6d/mesh/keypoints.h"
 #include "symfm6d/render/bop_writer.h"
@@ -178,21 +179,7 @@ std::string YcbVideoDir(const std::string& root, int video) {
 }
 
 std::vector<std::string> YcbVideoItems(const std::string& root, int video) {
-  std::vector<std::string> items;
-  std::error_code error;
-  const fs::path dir = YcbVideoDir(root, video);
-  if (!fs::is_directory(dir, error)) return items;
-  const std::string suffix = "-meta.mat";
-  for (const fs::directory_entry& entry : fs::directory_iterator(dir)) {
-    const std::string name = entry.path().filename().string();
-    if (name.size() > suffix.size() &&
-        name.compare(name.size() - suffix.size(), suffix.size(), suffix) == 0) {
-      items.push_back("data/" + dir.filename().string() + "/" +
-                      name.substr(0, name.size() - suffix.size()));
-    }
-  }
-  std::sort(items.begin(), items.end());
-  return items;
+  return io::ListYcbFolderItems(root, Formatted("data/%04d", video));
 }
 
 cv::Mat ClassLabelImage(const SceneView& view) {
