@@ -116,28 +116,7 @@ TEST(SymmetryDiscovery, ClassifyAxisFindsTheOrderFromAPrior) {
   EXPECT_EQ(z.order, 4);
 }
 
-TEST(SymmetryDiscovery, DiscoversExactlyTheDeclaredSymmetries) {
-  for (const BuiltinObject& object : Objects()) {
-    SCOPED_TRACE(object.name);
-    const geometry::ObjectSymmetry found = DiscoverSymmetries(object.mesh);
-    const double tolerance = 0.002;  // Metres.
-    if (object.symmetry.empty()) {
-      EXPECT_TRUE(found.empty()) << found.discrete.size() << " discrete, "
-                                 << found.continuous.size() << " continuous";
-      continue;
-    }
-    ASSERT_EQ(found.continuous.size(), object.symmetry.continuous.size());
-    for (size_t k = 0; k < found.continuous.size(); ++k) {
-      EXPECT_LT(AngleDeg(found.continuous[k].axis, object.symmetry.continuous[k].axis), 1.0);
-      EXPECT_LT(LineDistance(object.symmetry.continuous[k].offset, found.continuous[k].axis,
-                             found.continuous[k].offset),
-                tolerance);
-    }
-    EXPECT_EQ(found.discrete.size(), object.symmetry.discrete.size());
-    for (const Rigid3d& d : object.symmetry.discrete) EXPECT_TRUE(InGroup(found, d, tolerance));
-    for (const Rigid3d& d : found.discrete) EXPECT_TRUE(InGroup(object.symmetry, d, tolerance));
-  }
-}
+// Discovery over every object, each its own ctest case: symmetry_all_objects_test.cc.
 
 TEST(SymmetryDiscovery, MugHasNoGeometricSymmetryAndLabelsBreakCans) {
   SymmetryDiscoveryOptions geometry_only;
@@ -149,7 +128,7 @@ TEST(SymmetryDiscovery, MugHasNoGeometricSymmetryAndLabelsBreakCans) {
   ASSERT_EQ(can.continuous.size(), 1u);
   EXPECT_LT(AngleDeg(can.continuous[0].axis, Eigen::Vector3d::UnitZ()), 1.0);
   EXPECT_EQ(can.discrete.size(), 1u);
-  // ...and its label removes both (DiscoversExactlyTheDeclaredSymmetries).
+  // ...and its label removes both (symmetry_all_objects_test.cc, obj01).
 }
 
 TEST(SymmetryDiscovery, DiscoveredSymmetriesGoIntoModelsInfo) {
