@@ -5,11 +5,15 @@
 //       [--config configs/generate/default.yaml] [--width 640 --height 480]
 //       [--objects-min 8 --objects-max 16] [--view-sets 1] [--threads 2] [--depth-noise]
 //       [--objects 1,2,13] [--split train] [--format bop|ycbv|mvycb] [--first-scene 0]
+//       [--scans data/scans [--scan-size-cm 12]]
 //
 // bop (default): OUT/models/ (PLY in mm, models_info.json with the exact symmetries),
 // OUT/camera.json, OUT/{split}/{scene:06d}/ (symfm6d/render/bop_writer.h).
 // ycbv / mvycb: one video / sequence per scene plus the class lists, keypoint files, models and
 // split lists of those layouts (symfm6d/render/ycb_writer.h); mvycb uses the SymMovCam camera.
+// --scans adds every mesh of a folder (scripts/fetch_scans.sh writes the Stanford bunny,
+// armadillo and dragons to data/scans) as non-symmetric objects with ids 25, 26, ... in file-name
+// order, textured and scaled to --scan-size-cm (mesh/scanned_objects.h).
 // Always OUT/preview.png (RGB, coloured depth and instance labels of every view of the first
 // scene) and OUT/generate_info.json. Scenes already on disk are kept, so an interrupted run
 // continues where it stopped; scene i is generated from core::DeriveSeed(seed, i), whatever the
@@ -21,6 +25,7 @@
 #include "symfm6d/core/text.h"
 #include "symfm6d/core/timer.h"
 #include "symfm6d/io/mvycb.h"
+#include "symfm6d/mesh/scanned_objects.h"
 #include "symfm6d/render/bop_writer.h"
 #include "symfm6d/render/generator.h"
 #include "symfm6d/render/ycb_writer.h"
@@ -57,6 +62,8 @@ struct GenerateFlags {
   bool depth_noise = false;
   bool extras = false;
   std::string objects;
+  std::string scans;
+  double scan_size_cm = 12;
   int png_compression = -1;
   bool mask_1bit = false;
 };
@@ -103,6 +110,17 @@ void RunGenerate(const CommonFlags& common, const GenerateFlags& flags, const CL
 
   core::Timer setup_timer;
   std::vector<render::CatalogueObject> catalogue = render::BuiltinCatalogue(flags.extras);
+  if (!flags.scans.empty()) {
+    SYMFM6D_CHECK(flags.scan_size_cm >= 5 && flags.scan_size_cm <= 20,
+                  "--scan-size-cm must be in [5, 20], got ", flags.scan_size_cm);
+    mesh::ScanOptions scan;
+    scan.size_m = flags.scan_size_cm / 100;
+    for (mesh::ModelEntry& entry :
+         mesh::LoadScannedObjects(flags.scans, mesh::kFirstScanObjectId, scan)) {
+      catalogue.push_back(
+          render::MakeCatalogueObject(entry.id, entry.name, std::move(entry.mesh), {}));
+    }
+  }
   if (!flags.objects.empty()) {
     std::vector<render::CatalogueObject> chosen;
     for (const std::string& part : core::SplitList(flags.objects)) {
@@ -114,8 +132,9 @@ void RunGenerate(const CommonFlags& common, const GenerateFlags& flags, const CL
       }
       auto it = std::find_if(catalogue.begin(), catalogue.end(),
                              [&](const render::CatalogueObject& o) { return o.obj_id == id; });
-      SYMFM6D_CHECK(it != catalogue.end(), "--objects: no built-in object ", id, " (1-21",
-                    flags.extras ? ", 22-24" : "; 22-24 with --extras", ")");
+      SYMFM6D_CHECK(it != catalogue.end(), "--objects: no object ", id, " (1-21",
+                    flags.extras ? ", 22-24" : "; 22-24 with --extras",
+                    flags.scans.empty() ? "; 25+ with --scans" : "; scans from 25", ")");
       chosen.push_back(*it);
     }
     SYMFM6D_CHECK(!chosen.empty(), "--objects: empty list");
@@ -302,6 +321,10 @@ int main(int argc, char** argv) {
   app.add_flag("--extras", flags.extras, "also the extra symmetric objects (ids 22-24)");
   app.add_option("--objects", flags.objects,
                  "comma-separated built-in object ids to use (default: all)");
+  app.add_option("--scans", flags.scans,
+                 "also every mesh of this folder as an object (ids 25+; scripts/fetch_scans.sh)");
+  app.add_option("--scan-size-cm", flags.scan_size_cm, "longest side of each scan, 5-20 cm")
+      ->capture_default_str();
   app.add_option("--png-compression", flags.png_compression,
                  "zlib level 0-9, -1: OpenCV's fast default")
       ->capture_default_str();

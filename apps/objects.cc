@@ -1,7 +1,7 @@
 // symfm6d_objects: prepare object models for training, from your own meshes or the built-in set.
 //
-//   symfm6d_objects prepare MESH_DIR --out DATASET [--scale 0.001] [--keypoints 8]
-//       [--discover-symmetries] [--samples 10000] [--keypoint-method sift-fps|fps]
+//   symfm6d_objects prepare MESH_DIR --out DATASET [--scale 0.001 | --size-cm 12 [--max-faces N]]
+//       [--keypoints 8] [--discover-symmetries] [--samples 10000] [--keypoint-method sift-fps|fps]
 //   symfm6d_objects builtin --out DATASET [--extras] [--objects 1,13,21]
 //
 // Writes DATASET/models/obj_{id:06d}.ply (BOP PLY, mm, textures beside), models_info.json
@@ -11,8 +11,11 @@
 // as DATASET/models/kps/obj_{id:06d}_{K}_kps.txt (what training reads) and under the reference's
 // names DATASET/kps/{name}_{K}_kps.txt, {name}_corners.txt, {name}_center.txt (metres).
 // prepare reads every .ply/.obj/.off/.stl of MESH_DIR (ids from obj_NNNNNN names, else the
-// position in file-name order), multiplied by --scale into metres; --discover-symmetries finds
-// each object's symmetry axes and orders (mesh/symmetry_discovery.h). builtin writes the
+// position in file-name order), multiplied by --scale into metres, or, with --size-cm (meshes in
+// arbitrary units such as the scans of scripts/fetch_scans.sh), prepared as scans
+// (mesh/scanned_objects.h): centred on the bounding box, longest side scaled to --size-cm,
+// decimated above --max-faces, untextured ones given a procedural texture; --discover-symmetries
+// finds each object's symmetry axes and orders (mesh/symmetry_discovery.h). builtin writes the
 // built-in YCB-Video-like objects with their exact symmetries.
 #include "symfm6d/core/check.h"
 #include "symfm6d/core/logging.h"
@@ -21,6 +24,7 @@
 #include "symfm6d/core/timer.h"
 #include "symfm6d/mesh/builtin_objects.h"
 #include "symfm6d/mesh/model_set.h"
+#include "symfm6d/mesh/scanned_objects.h"
 #include "symfm6d/render/keypoints.h"
 
 #include <algorithm>
@@ -39,6 +43,8 @@ struct ObjectsFlags {
   std::string dir;
   std::string out;
   double scale = 1.0;
+  double size_cm = 0;  // 0: use scale.
+  int max_faces = 20000;
   int keypoints = 8;
   int samples = 10000;
   bool discover = false;
@@ -119,7 +125,25 @@ void Write(std::vector<mesh::ModelEntry>& entries,
 void RunPrepare(const CommonFlags& common, const ObjectsFlags& flags) {
   SYMFM6D_CHECK(std::isfinite(flags.scale) && flags.scale > 0, "--scale must be positive, got ",
                 flags.scale);
-  std::vector<mesh::ModelEntry> entries = mesh::ReadModelFolder(flags.dir, flags.scale);
+  SYMFM6D_CHECK(std::isfinite(flags.size_cm) && flags.size_cm >= 0 && flags.size_cm <= 200,
+                "--size-cm must be in (0, 200] (0: off), got ", flags.size_cm);
+  std::vector<mesh::ModelEntry> entries =
+      mesh::ReadModelFolder(flags.dir, flags.size_cm > 0 ? 1.0 : flags.scale);
+  if (flags.size_cm > 0) {
+    SYMFM6D_CHECK(flags.max_faces == 0 || flags.max_faces >= 100,
+                  "--max-faces must be 0 (keep all) or >= 100, got ", flags.max_faces);
+    mesh::ScanOptions scan;
+    scan.size_m = flags.size_cm / 100;
+    scan.max_faces = flags.max_faces;
+    scan.seed = common.seed;
+    for (mesh::ModelEntry& entry : entries) {
+      const int faces = entry.mesh.num_faces();
+      entry.mesh = mesh::PrepareScan(entry.mesh, entry.name, scan);
+      SYMFM6D_LOG_INFO("{}: {} faces -> {}, longest side {:.1f} cm{}", entry.name, faces,
+                       entry.mesh.num_faces(), flags.size_cm,
+                       entry.mesh.has_texture() ? ", textured" : "");
+    }
+  }
   Write(entries, flags, common);
 }
 
@@ -156,7 +180,15 @@ int main(int argc, char** argv) {
   common.Add(&app);
   CLI::App* prepare = app.add_subcommand("prepare", "models from a folder of meshes");
   prepare->add_option("dir", flags.dir, "folder of .ply/.obj/.off/.stl meshes")->required();
-  prepare->add_option("--scale", flags.scale, "mesh units to metres (0.001 for millimetres)")
+  CLI::Option* scale =
+      prepare->add_option("--scale", flags.scale, "mesh units to metres (0.001 for millimetres)")
+          ->capture_default_str();
+  prepare
+      ->add_option("--size-cm", flags.size_cm,
+                   "prepare as scans (any units): centre, scale the longest side to this, "
+                   "decimate, texture untextured meshes (0: off, use --scale)")
+      ->excludes(scale);
+  prepare->add_option("--max-faces", flags.max_faces, "with --size-cm: decimate above (0: never)")
       ->capture_default_str();
   prepare->add_flag("--discover-symmetries", flags.discover,
                     "find symmetry axes and orders (else: none)");

@@ -1,14 +1,18 @@
 // The YCB-Video and MV-YCB layouts end to end through the apps: symfm6d_generate writes them,
 // symfm6d_dataset checks and draws them, symfm6d_train and symfm6d_eval run on them
-// (data.format); and symfm6d_objects, which prepares the object models of a dataset.
+// (data.format); and symfm6d_objects, which prepares the object models of a dataset (the scanned
+// meshes of scripts/fetch_scans.sh too, which symfm6d_generate --scans places in scenes).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <set>
 #include <string>
 
 #include "tests/apps/app_test_util.h"
+#include "tests/mesh/scans.h"
 
 namespace {
 
@@ -161,8 +165,8 @@ TEST(Objects, BuiltinThenPrepareFindsTheSymmetriesAgain) {
   EXPECT_EQ(found["19"]["symmetries_discrete"].size(), 1u);
   EXPECT_NEAR(found["13"]["diameter"].get<double>(), truth["13"]["diameter"].get<double>(), 0.5);
   // Keypoints under the loader's and the reference's names, 8 lines each.
-  for (const fs::path file : {fs::path(mine) / "models/kps/obj_000019_8_kps.txt",
-                              fs::path(mine) / "kps/obj_000019_8_kps.txt"}) {
+  for (const fs::path& file : {fs::path(mine) / "models/kps/obj_000019_8_kps.txt",
+                               fs::path(mine) / "kps/obj_000019_8_kps.txt"}) {
     std::ifstream in(file);
     int lines = 0;
     for (std::string line; std::getline(in, line);) lines += !line.empty();
@@ -179,6 +183,57 @@ TEST(Objects, BuiltinThenPrepareFindsTheSymmetriesAgain) {
   EXPECT_EQ(run.exit_code, 1);
   EXPECT_NE(run.output.find("--scale"), std::string::npos) << run.output;
   EXPECT_FALSE(fs::exists(root / "x"));
+}
+
+// The scans of scripts/fetch_scans.sh: prepared at a given size (any input units), textured,
+// asymmetric; and placed in scenes by symfm6d_generate --scans with ids from 25.
+TEST(Objects, ScansArePreparedAtTheirSizeAndPlacedInScenes) {
+  namespace scans = symfm6d::mesh::testing;
+  for (const std::string& file : scans::ScanFiles()) {
+    ASSERT_TRUE(scans::MissingScan(file).empty()) << scans::MissingScan(file);
+  }
+  const fs::path root = FreshDir("symfm6d_objects_scans", true);
+  const std::string models = (root / "models").string();
+  RunResult run =
+      RunApp("symfm6d_objects",
+             "prepare " + scans::ScansDir() + " --size-cm 8 --keypoint-method fps --out " + models);
+  ASSERT_EQ(run.exit_code, 0) << run.output;
+  const nlohmann::json info = ReadJson(fs::path(models) / "models/models_info.json");
+  ASSERT_EQ(info.size(), 4u) << info.dump();
+  for (const auto& [id, record] : info.items()) {
+    const double longest = std::max({record["size_x"].get<double>(), record["size_y"].get<double>(),
+                                     record["size_z"].get<double>()});
+    EXPECT_NEAR(longest, 80, 2) << id;
+    EXPECT_FALSE(record.contains("symmetries_continuous") ||
+                 record.contains("symmetries_discrete"));
+    EXPECT_TRUE(fs::exists(fs::path(models) / ("models/obj_00000" + id + ".png"))) << id;
+  }
+  const std::string scenes = (root / "scenes").string();
+  run = RunApp("symfm6d_generate", "--out " + scenes + " --scans " + scans::ScansDir() +
+                                       " --objects 25,26,27,28 --objects-min 4 --objects-max 4 "
+                                       "--threads 1 --scenes 1 --width 320 --height 240");
+  ASSERT_EQ(run.exit_code, 0) << run.output;
+  const nlohmann::json gt = ReadJson(fs::path(scenes) / "train/000000/scene_gt.json");
+  std::set<int> ids;
+  for (const auto& [view, objects] : gt.items()) {
+    for (const auto& object : objects) ids.insert(object["obj_id"].get<int>());
+  }
+  EXPECT_EQ(ids, (std::set<int>{25, 26, 27, 28})) << gt.dump();
+  const nlohmann::json scene_models = ReadJson(fs::path(scenes) / "models/models_info.json");
+  EXPECT_NEAR(scene_models["26"]["size_x"].get<double>(), 120, 2);  // The bunny: x is longest.
+  // Bad input: both unit options, a missing scan folder, a size off the table-top range.
+  run = RunApp("symfm6d_objects", "prepare " + scans::ScansDir() +
+                                      " --size-cm 8 --scale 0.001 --out " + (root / "x").string());
+  EXPECT_NE(run.exit_code, 0);
+  EXPECT_NE(run.output.find("--scale"), std::string::npos) << run.output;
+  run = RunApp("symfm6d_generate", "--out " + (root / "y").string() + " --scenes 1 --scans " +
+                                       (root / "no_scans").string());
+  EXPECT_EQ(run.exit_code, 1);
+  EXPECT_NE(run.output.find("fetch_scans.sh"), std::string::npos) << run.output;
+  run = RunApp("symfm6d_generate", "--out " + (root / "y").string() + " --scenes 1 --scans " +
+                                       scans::ScansDir() + " --scan-size-cm 30");
+  EXPECT_EQ(run.exit_code, 1);
+  EXPECT_NE(run.output.find("--scan-size-cm"), std::string::npos) << run.output;
 }
 
 }  // namespace
