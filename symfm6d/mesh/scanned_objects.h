@@ -39,13 +39,15 @@ struct ScanOptions {
 /// are dropped. UVs, normals and texture are dropped (recompute them). Requires cell_m > 0.
 Mesh ClusterVertices(const Mesh& mesh, double cell_m);
 
-/// ClusterVertices with the smallest cell (grown in 10 % steps) that leaves at most `max_faces`
-/// faces; the mesh itself when it has no more than that. Requires max_faces >= 100.
+/// ClusterVertices with the first cell, grown in 10 % steps from 0.8 × the estimate
+/// sqrt(2 · area / max_faces), that leaves at most `max_faces` faces; the mesh itself when it has
+/// no more than that. Requires max_faces >= 100.
 Mesh DecimateToFaces(const Mesh& mesh, int max_faces);
 
 /// Cleans, centres, scales, decimates and textures `raw` as described above; `name` names the
-/// mesh in errors and seeds the pattern. Throws naming `name` when the mesh is empty or flat
-/// (zero extent).
+/// mesh in errors and seeds the pattern. A mesh that has a texture keeps it (and its UVs); it is
+/// an error when it also has more than max_faces faces (decimation would lose the texture).
+/// Throws naming `name` when the mesh is empty or has no face of positive area.
 Mesh PrepareScan(const Mesh& raw, const std::string& name, const ScanOptions& options = {});
 
 /// Every mesh of `folder` (ReadModelFolder: .ply/.obj/.off/.stl, sorted by file name, names the
