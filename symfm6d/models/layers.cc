@@ -3,6 +3,8 @@
 #include "symfm6d/core/check.h"
 #include "symfm6d/tensor/tensor.h"
 
+#include <algorithm>
+#include <cstdlib>
 #include <memory>
 #include <string>
 #include <utility>
@@ -241,6 +243,22 @@ PspModuleImpl::PspModuleImpl(int64_t in_channels,
 
 torch::Tensor PspModuleImpl::forward(const torch::Tensor& x) {
   const int64_t h = x.size(2), w = x.size(3);
+  const auto up = torch::nn::functional::InterpolateFuncOptions()
+                      .size(std::vector<int64_t>{h, w})
+                      .mode(torch::kBilinear)
+                      .align_corners(false);
+  if (reordered_) {
+    // bottleneck(cat(up(p_0), …, up(p_S-1), x)) = W_x·x + b + Σ_i up(W_i·p_i).
+    const int64_t c = x.size(1), parts = static_cast<int64_t>(stage_list_.size());
+    const torch::Tensor& weight = bottleneck_->weight;  // [out, c·(S+1), 1, 1]
+    torch::Tensor out = torch::conv2d(x, weight.narrow(1, parts * c, c), bottleneck_->bias);
+    for (int64_t i = 0; i < parts; ++i) {
+      const torch::Tensor mixed =
+          torch::conv2d(stage_list_[i]->forward(x), weight.narrow(1, i * c, c));
+      out = out + torch::nn::functional::interpolate(mixed, up);
+    }
+    return torch::relu(out);
+  }
   std::vector<torch::Tensor> priors;
   priors.reserve(stage_list_.size() + 1);
   for (auto& stage : stage_list_) {
@@ -264,7 +282,51 @@ PspUpsampleImpl::PspUpsampleImpl(int64_t in_channels, int64_t out_channels) {
                              SyncBatchNorm2d(out_channels), nn::PReLU(nn::PReLUOptions())));
 }
 
-torch::Tensor PspUpsampleImpl::forward(const torch::Tensor& x) { return conv_->forward(x); }
+torch::Tensor PspUpsampleImpl::forward(const torch::Tensor& x) {
+  const auto* conv = conv_->ptr(1)->as<nn::Conv2dImpl>();
+  if (reordered_ && conv != nullptr && conv->weight.size(1) > conv->weight.size(0)) {
+    return ReorderedForward(x);
+  }
+  return conv_->forward(x);
+}
+
+torch::Tensor PspUpsampleImpl::ReorderedForward(const torch::Tensor& x) {
+  const auto* conv = conv_->ptr(1)->as<nn::Conv2dImpl>();
+  const int64_t out_channels = conv->weight.size(0), in_channels = conv->weight.size(1);
+  // [out, in, 3, 3] → [9·out, in, 1, 1], tap t = 3·ky + kx major.
+  const torch::Tensor taps =
+      conv->weight.permute({2, 3, 0, 1}).reshape({9 * out_channels, in_channels, 1, 1});
+  const torch::Tensor up = torch::nn::functional::interpolate(
+      torch::conv2d(x, taps), torch::nn::functional::InterpolateFuncOptions()
+                                  .scale_factor(std::vector<double>{2.0, 2.0})
+                                  .mode(torch::kBilinear)
+                                  .align_corners(true));  // [B, 9·out, H, W]
+  const int64_t height = up.size(2), width = up.size(3);
+  // out[i, j] = b + Σ_t up_t[i + ky − 1, j + kx − 1], zero outside the map.
+  torch::Tensor out = conv->bias.view({1, out_channels, 1, 1})
+                          .expand({x.size(0), out_channels, height, width})
+                          .contiguous(x.suggest_memory_format());
+  for (int64_t ky = 0; ky < 3; ++ky) {
+    for (int64_t kx = 0; kx < 3; ++kx) {
+      const int64_t dy = ky - 1, dx = kx - 1, t = 3 * ky + kx;
+      const int64_t rows = height - std::abs(dy), cols = width - std::abs(dx);
+      const torch::Tensor source = up.narrow(1, t * out_channels, out_channels)
+                                       .narrow(2, std::max<int64_t>(0, dy), rows)
+                                       .narrow(3, std::max<int64_t>(0, dx), cols);
+      out.narrow(2, std::max<int64_t>(0, -dy), rows)
+          .narrow(3, std::max<int64_t>(0, -dx), cols)
+          .add_(source);
+    }
+  }
+  torch::Tensor y = out;
+  // conv.2 is the batch norm (SyncBatchNorm2d; its forward is not virtual) or, folded, Identity.
+  if (auto* sync_bn = conv_->ptr(2)->as<SyncBatchNorm2dImpl>()) {
+    y = sync_bn->forward(y);
+  } else if (auto* bn = conv_->ptr(2)->as<nn::BatchNorm2dImpl>()) {
+    y = bn->forward(y);
+  }
+  return conv_->ptr(3)->as<nn::PReLUImpl>()->forward(y);
+}
 
 void PspUpsampleImpl::FuseBatchNorm() {
   const auto* bn = conv_->ptr(2)->as<nn::BatchNorm2dImpl>();

@@ -120,20 +120,34 @@ std::vector<int64_t> ResNetBlocks(int64_t depth);
 /// Pyramid pooling: for each size s in {1,2,3,6}, `stages.i` = Sequential(AdaptiveAvgPool2d(s),
 /// 1×1 conv without bias), bilinearly up-sampled back (align_corners=false); concatenated with
 /// the input and mixed by `bottleneck` (1×1 conv with bias) + ReLU.
+///
+/// Reordered (default, `set_reordered`): a 1×1 convolution commutes with bilinear up-sampling
+/// (one mixes channels per pixel, the other pixels per channel), so each pooled prior goes
+/// through its slice of `bottleneck` at its s×s size before the up-sampling, and the slices are
+/// summed instead of concatenated: the same function (float rounding aside) without the h·w
+/// products of the priors (4·in·out per pixel) and without the concatenation.
 class PspModuleImpl : public torch::nn::Module {
  public:
   PspModuleImpl(int64_t in_channels, int64_t out_channels, std::vector<int64_t> sizes);
   /// [B, in, h, w] → [B, out, h, w].
   torch::Tensor forward(const torch::Tensor& x);
+  void set_reordered(bool reordered) { reordered_ = reordered; }
 
  private:
   std::vector<torch::nn::Sequential> stage_list_;
   torch::nn::ModuleList stages_{nullptr};
   torch::nn::Conv2d bottleneck_{nullptr};
+  bool reordered_ = true;
 };
 TORCH_MODULE(PspModule);
 
 /// `conv` = Sequential(Upsample ×2 bilinear align_corners=true, 3×3 conv with bias, BN, PReLU).
+///
+/// Reordered (default when in > out, `set_reordered`): conv3×3(up(x)) = Σ_taps shift_t(up(W_t·x))
+/// because each tap W_t (a 1×1 convolution) commutes with the up-sampling. The 9 taps run as one
+/// 1×1 convolution in → 9·out at h×w (a quarter of the products of the 3×3 convolution at
+/// 2h×2w), the 9·out channels are up-sampled and summed shifted, with zeros where the 3×3 window
+/// leaves the 2h×2w map (the convolution's padding). Same function, float rounding aside.
 class PspUpsampleImpl : public torch::nn::Module {
  public:
   PspUpsampleImpl(int64_t in_channels, int64_t out_channels);
@@ -141,9 +155,12 @@ class PspUpsampleImpl : public torch::nn::Module {
   torch::Tensor forward(const torch::Tensor& x);
   /// Inference only: folds `conv.2` (BN) into `conv.1`; `conv.2` becomes Identity. Idempotent.
   void FuseBatchNorm();
+  void set_reordered(bool reordered) { reordered_ = reordered; }
 
  private:
+  torch::Tensor ReorderedForward(const torch::Tensor& x);
   torch::nn::Sequential conv_{nullptr};
+  bool reordered_ = true;
 };
 TORCH_MODULE(PspUpsample);
 

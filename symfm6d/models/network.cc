@@ -451,6 +451,13 @@ void PoseNetImpl::set_cnn_memory_format(torch::MemoryFormat format) {
   }
 }
 
+void PoseNetImpl::set_reordered_upsampling(bool reordered) {
+  for (const auto& module : modules(/*include_self=*/false)) {
+    if (auto* psp = module->as<PspModuleImpl>()) psp->set_reordered(reordered);
+    if (auto* up = module->as<PspUpsampleImpl>()) up->set_reordered(reordered);
+  }
+}
+
 PoseNet FoldedForInference(const PoseNet& net, const InferenceOptions& options) {
   PoseNet folded(net->options());
   {

@@ -107,6 +107,11 @@ class PoseNetImpl : public torch::nn::Module {
   /// objects). torch::MemoryFormat::Contiguous (default) or ChannelsLast.
   void set_cnn_memory_format(torch::MemoryFormat format);
   torch::MemoryFormat cnn_memory_format() const { return cnn_memory_format_; }
+  /// The PSP pyramid pooling and the up-sampling blocks (in > out channels) computed in the
+  /// reordered form that needs fewer products (see PspModuleImpl, PspUpsampleImpl): the same
+  /// function up to float rounding (tested within 1e-4, outputs and gradients). On by default;
+  /// off: the reference's order of operations.
+  void set_reordered_upsampling(bool reordered);
 
  private:
   ModelOptions options_;

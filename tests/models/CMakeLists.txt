@@ -1,5 +1,5 @@
 symfm6d_add_test(symfm6d_models_tests
-  SOURCES models_test.cc parity_test.cc
+  SOURCES models_test.cc parity_test.cc reordered_test.cc
   DEPS symfm6d_models nlohmann_json::nlohmann_json
   TORCH)
 
