@@ -113,6 +113,7 @@ cv::Mat FillDepthMultiscale(const cv::Mat& depth, const DepthFillOptions& option
   cv::Mat s7 = s6.clone();
   for (int i = 0; i < 6; ++i) {
     empty = (s7 < threshold) & (top_mask > 0);
+    if (cv::countNonZero(empty) == 0) break;  // Nothing left to fill: the rest would be no-ops.
     cv::dilate(s7, dilated, FullKernel(5));
     CopyWhere(dilated, empty, &s7);
   }

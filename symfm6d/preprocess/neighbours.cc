@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <map>
 #include <utility>
 
@@ -79,37 +80,47 @@ std::vector<int64_t> KdTree::Knn(const Eigen::Matrix3Xf& queries, int k, QueryOr
   std::vector<int64_t> out(m * static_cast<size_t>(k));
   std::vector<uint32_t> visit;
   if (order == QueryOrder::kSpatial) visit = MortonOrder(queries);
+  const nanoflann::SearchParams params;
+  const Eigen::Matrix3Xf& support = *impl_->adaptor.points;
   std::vector<uint32_t> indices(k);
   std::vector<float> distances(k);
-  const nanoflann::SearchParams params;
-  // The previous query and the distance of its k-th neighbour: every one of its k neighbours
-  // lies within |q − previous| + that distance of q, so q's k-th neighbour does too. A search
-  // started with that (slightly widened) bound visits the same leaves in the same order as a
-  // plain one, less the branches farther than the bound, and so finds the same points in the
-  // same order; should rounding make the bound too tight (fewer than k found), the query is
-  // searched again without one.
-  Eigen::Vector3f previous = Eigen::Vector3f::Zero();
-  float previous_kth = -1;
+  // The previous query's k neighbours are k candidates for this one: the k-th neighbour of q lies
+  // no farther than the farthest of them. A search started with that (slightly widened) bound
+  // visits the same leaves in the same order as a plain one, less the branches farther than the
+  // bound, and so finds the same points in the same order; should rounding make the bound too
+  // tight (fewer than k found), the query is searched again without one.
+  bool have_previous = false;
   for (size_t step = 0; step < m; ++step) {
     const Eigen::Index q =
         visit.empty() ? static_cast<Eigen::Index>(step) : static_cast<Eigen::Index>(visit[step]);
     const Eigen::Vector3f query = queries.col(q);
     nanoflann::KNNResultSet<float, uint32_t> result(k);
-    result.init(indices.data(), distances.data());
-    if (previous_kth >= 0) {
-      const float reach = (query - previous).norm() + previous_kth;
-      distances[k - 1] = reach * reach * 1.0001f + 1e-12f;
+    float bound = 0;
+    if (have_previous) {
+      for (int j = 0; j < k; ++j)
+        bound = std::max(bound, (support.col(indices[j]) - query).squaredNorm());
     }
+    result.init(indices.data(), distances.data());
+    if (have_previous) distances[k - 1] = bound * 1.0002f + 1e-12f;
     impl_->tree.findNeighbors(result, query.data(), params);
     if (!result.full()) {
       result.init(indices.data(), distances.data());
       impl_->tree.findNeighbors(result, query.data(), params);
     }
     for (int j = 0; j < k; ++j) out[static_cast<size_t>(q) * k + j] = indices[j];
-    previous = query;
-    previous_kth = std::sqrt(distances[k - 1]);
+    have_previous = true;
   }
   return out;
+}
+
+int64_t KdTree::NearestWithin(const Eigen::Vector3f& query, float max_squared_distance) const {
+  uint32_t index = 0;
+  float squared = 0;
+  nanoflann::KNNResultSet<float, uint32_t> result(1);
+  result.init(&index, &squared);
+  squared = max_squared_distance;
+  impl_->tree.findNeighbors(result, query.data(), nanoflann::SearchParams());
+  return result.full() ? static_cast<int64_t>(index) : -1;
 }
 
 std::vector<int64_t> KnnSearch(const Eigen::Matrix3Xf& support,
@@ -129,6 +140,44 @@ const Eigen::Matrix3Xf& PointPyramid::Kept(int layer) const {
                 layer);
   return layer + 1 < static_cast<int>(xyz.size()) ? xyz[layer + 1] : last_sub;
 }
+
+namespace {
+
+// cld_interp_idx of one layer: the nearest kept point of every point of `cloud`. The kept point
+// nearest to a point lies among its k nearest points whenever any kept point does (all points
+// nearer than the k-th are in the list), so it is the first kept one of the list, found without
+// a search; only points with no kept point among their k neighbours (about (3/4)^16 = 1 % of
+// them for k = 16) are searched in a tree of the kept points. Ties between equally near kept
+// points may resolve differently from a separate 1-NN search; the distance is the same.
+std::vector<int64_t> NearestKept(const Eigen::Matrix3Xf& cloud,
+                                 const Eigen::Matrix3Xf& kept_points,
+                                 const std::vector<int64_t>& neighbours,
+                                 const PyramidOptions& options) {
+  const Eigen::Index n = cloud.cols(), kept = kept_points.cols();
+  const int s = options.sub_sampling, k = options.knn;
+  std::vector<int64_t> nearest(static_cast<size_t>(n), -1);
+  std::vector<Eigen::Index> missing;
+  for (Eigen::Index i = 0; i < n; ++i) {
+    for (int j = 0; j < k; ++j) {
+      const int64_t neighbour = neighbours[static_cast<size_t>(i) * k + j];
+      if (options.stride_sub_sampling ? neighbour % s == 0 : neighbour < kept) {
+        nearest[static_cast<size_t>(i)] = options.stride_sub_sampling ? neighbour / s : neighbour;
+        break;
+      }
+    }
+    if (nearest[static_cast<size_t>(i)] < 0) missing.push_back(i);
+  }
+  if (!missing.empty()) {
+    Eigen::Matrix3Xf queries(3, static_cast<Eigen::Index>(missing.size()));
+    for (size_t m = 0; m < missing.size(); ++m)
+      queries.col(static_cast<Eigen::Index>(m)) = cloud.col(missing[m]);
+    const std::vector<int64_t> found = KnnSearch(kept_points, queries, 1);
+    for (size_t m = 0; m < missing.size(); ++m) nearest[static_cast<size_t>(missing[m])] = found[m];
+  }
+  return nearest;
+}
+
+}  // namespace
 
 PointPyramid BuildPointPyramid(const Eigen::Matrix3Xf& cloud, const PyramidOptions& options) {
   options.Check();
@@ -153,7 +202,7 @@ PointPyramid BuildPointPyramid(const Eigen::Matrix3Xf& cloud, const PyramidOptio
       std::copy_n(neighbours.begin() + source * options.knn, options.knn,
                   pool.begin() + j * options.knn);
     }
-    pyramid.upsample.push_back(KnnSearch(sub, current, 1));
+    pyramid.upsample.push_back(NearestKept(current, sub, neighbours, options));
     pyramid.xyz.push_back(current);
     pyramid.neighbours.push_back(std::move(neighbours));
     pyramid.pool.push_back(std::move(pool));
@@ -168,6 +217,7 @@ XyzMap XyzMap::Downsample(int stride) const {
   SYMFM6D_CHECK(xyz.size() == static_cast<size_t>(width) * height * 3, "XyzMap: ", xyz.size(),
                 " values for ", width, "x", height);
   XyzMap out;
+  out.camera = camera;
   out.width = (width + stride - 1) / stride;
   out.height = (height + stride - 1) / stride;
   out.xyz.resize(static_cast<size_t>(out.width) * out.height * 3);
@@ -204,20 +254,294 @@ class PixelTrees {
     Eigen::Matrix3Xf pixels;
     std::unique_ptr<KdTree> tree;
   };
+  const XyzMap& map(size_t view) const { return maps_[view]; }
+  /// The stride-s pixels of a view (no tree).
+  const Eigen::Matrix3Xf& Pixels(size_t view, int stride) { return Slot(view, stride).pixels; }
+  /// The pixels and their tree.
   const Entry& Get(size_t view, int stride) {
+    Entry& slot = Slot(view, stride);
+    if (!slot.tree) slot.tree = std::make_unique<KdTree>(slot.pixels);
+    return slot;
+  }
+
+ private:
+  Entry& Slot(size_t view, int stride) {
     auto& slot = cache_[{view, stride}];
     if (!slot) {
       slot = std::make_unique<Entry>();
       slot->pixels = maps_[view].Downsample(stride).Points();
-      slot->tree = std::make_unique<KdTree>(slot->pixels);
     }
     return *slot;
   }
 
- private:
   const std::vector<XyzMap>& maps_;
   std::map<std::pair<size_t, int>, std::unique_ptr<Entry>> cache_;
 };
+
+// A sorted list of the k nearest candidates seen so far (squared distance, index).
+class TopK {
+ public:
+  explicit TopK(int k) : k_(k) { entries_.reserve(static_cast<size_t>(k) + 1); }
+  bool full() const { return static_cast<int>(entries_.size()) == k_; }
+  float worst() const { return full() ? entries_.back().first : std::numeric_limits<float>::max(); }
+  void Offer(float distance, int64_t index) {
+    if (full() && !(distance < entries_.back().first)) return;
+    auto at = std::upper_bound(entries_.begin(), entries_.end(), std::make_pair(distance, index),
+                               [](const auto& a, const auto& b) { return a.first < b.first; });
+    entries_.insert(at, {distance, index});
+    if (static_cast<int>(entries_.size()) > k_) entries_.pop_back();
+  }
+  void Write(int64_t* out) const {
+    for (int j = 0; j < k_; ++j) out[j] = entries_[static_cast<size_t>(j)].second;
+  }
+
+ private:
+  int k_;
+  std::vector<std::pair<float, int64_t>> entries_;
+};
+
+// Squared distance in nanoflann's order of operations, so that both searches rank alike.
+inline float SquaredDistance(const float* a, const float* b) {
+  const float dx = a[0] - b[0], dy = a[1] - b[1], dz = a[2] - b[2];
+  return dx * dx + dy * dy + dz * dz;
+}
+
+// r2p of one view through image windows (see BuildFusionIndices): the k nearest pixels of the
+// stride-s grid of `map` (full resolution, with a camera) to every query, nearest first.
+std::vector<int64_t> WindowKnn(const XyzMap& map,
+                               int stride,
+                               const Eigen::Matrix3Xf& queries,
+                               int k) {
+  const MapCamera& cam = *map.camera;
+  const int grid_w = (map.width + stride - 1) / stride, grid_h = (map.height + stride - 1) / stride;
+  SYMFM6D_CHECK(k <= grid_w * grid_h, "BuildFusionIndices: ", k,
+                " pixel neighbours but the stride-", stride, " map has ", grid_w * grid_h,
+                " pixels");
+  // The longest ray direction (x/z, y/z, 1) of any pixel: at a corner of the image.
+  double rho = 0;
+  for (const double u : {0.0, map.width - 1.0}) {
+    for (const double v : {0.0, map.height - 1.0}) {
+      const double x = (u - cam.cx) / cam.fx, y = (v - cam.cy) / cam.fy;
+      rho = std::max(rho, std::sqrt(1 + x * x + y * y));
+    }
+  }
+  const double f_max = std::max(cam.fx, cam.fy);
+  // Map positions carry float rounding (~1e-7 m): keep the bound this much on the safe side.
+  constexpr double kSlack_m = 1e-5;
+  const Eigen::Matrix3f cam_from_map = cam.map_from_cam_rotation.transpose();
+  auto pixel = [&](int r, int c) {
+    return &map.xyz[(static_cast<size_t>(r) * stride * map.width +
+                     static_cast<size_t>(c) * stride) *
+                    3];
+  };
+  std::vector<int64_t> out(static_cast<size_t>(queries.cols()) * k);
+  for (Eigen::Index q = 0; q < queries.cols(); ++q) {
+    const Eigen::Vector3f query = queries.col(q);
+    const Eigen::Vector3f in_cam = cam_from_map * (query - cam.centre);
+    TopK best(k);
+    const double z = in_cam.z();
+    if (!(z > 1e-6)) {  // Not in front of the camera: every pixel.
+      for (int r = 0; r < grid_h; ++r) {
+        for (int c = 0; c < grid_w; ++c) {
+          best.Offer(SquaredDistance(pixel(r, c), query.data()),
+                     static_cast<int64_t>(r) * grid_w + c);
+        }
+      }
+      best.Write(&out[static_cast<size_t>(q) * k]);
+      continue;
+    }
+    const double u = cam.fx * in_cam.x() / z + cam.cx, v = cam.fy * in_cam.y() / z + cam.cy;
+    const int cu = std::clamp(static_cast<int>(std::lround(u / stride)), 0, grid_w - 1);
+    const int cv = std::clamp(static_cast<int>(std::lround(v / stride)), 0, grid_h - 1);
+    const double offset = std::max(std::abs(cu * stride - u), std::abs(cv * stride - v));
+    const int max_ring = std::max({cu, grid_w - 1 - cu, cv, grid_h - 1 - cv});
+    for (int ring = 0; ring <= max_ring; ++ring) {
+      const int r0 = cv - ring, r1 = cv + ring, c0 = cu - ring, c1 = cu + ring;
+      auto visit = [&](int r, int c) {
+        if (r < 0 || r >= grid_h || c < 0 || c >= grid_w) return;
+        best.Offer(SquaredDistance(pixel(r, c), query.data()),
+                   static_cast<int64_t>(r) * grid_w + c);
+      };
+      if (ring == 0) {
+        visit(cv, cu);
+      } else {
+        for (int c = c0; c <= c1; ++c) {
+          visit(r0, c);
+          visit(r1, c);
+        }
+        for (int r = r0 + 1; r < r1; ++r) {
+          visit(r, c0);
+          visit(r, c1);
+        }
+      }
+      if (!best.full()) continue;
+      // Every pixel not visited yet is at least (ring + 1)·stride − offset pixels from (u, v)
+      // along u or v, so its ray's angle θ has sin θ >= that / (f_max·rho).
+      const double pixels_away = (ring + 1) * stride - offset;
+      const double bound = z * pixels_away / (f_max * rho) - kSlack_m;
+      if (bound > 0 && static_cast<double>(best.worst()) < bound * bound) break;
+    }
+    best.Write(&out[static_cast<size_t>(q) * k]);
+  }
+  return out;
+}
+
+// p2r of one view through a grid of the stage cloud's projections into that view (see
+// BuildFusionIndices): the nearest point of `cloud` to every pixel of the stride-s grid of `map`
+// (full resolution, with a camera), in raster order. Pixels without depth (at the camera centre)
+// and clouds that mostly project outside the image are searched in `cloud_tree`.
+std::vector<int64_t> ProjectedNearest(const XyzMap& map,
+                                      int stride,
+                                      const Eigen::Matrix3Xf& cloud,
+                                      const KdTree& cloud_tree) {
+  const MapCamera& cam = *map.camera;
+  const int grid_w = (map.width + stride - 1) / stride, grid_h = (map.height + stride - 1) / stride;
+  const Eigen::Matrix3f cam_from_map = cam.map_from_cam_rotation.transpose();
+  const Eigen::Index m = cloud.cols();
+  // Cells of about two projected points each, over the image plus a margin.
+  const double cell = std::max(2.0, std::sqrt(2.0 * map.width * map.height / m));
+  const double margin = 0.25 * std::max(map.width, map.height);
+  const int cells_x = static_cast<int>(std::ceil((map.width + 2 * margin) / cell));
+  const int cells_y = static_cast<int>(std::ceil((map.height + 2 * margin) / cell));
+  double rho = 0;  // The longest ray direction (x/z, y/z, 1) of the extended image.
+  for (const double u : {-margin, map.width + margin}) {
+    for (const double v : {-margin, map.height + margin}) {
+      const double x = (u - cam.cx) / cam.fx, y = (v - cam.cy) / cam.fy;
+      rho = std::max(rho, std::sqrt(1 + x * x + y * y));
+    }
+  }
+  const double f_max = std::max(cam.fx, cam.fy);
+  constexpr double kSlack_m = 1e-5;  // Float rounding of the map positions, with room to spare.
+  constexpr int kMaxRing = 4;        // Then the tree.
+  // Bucket the points by cell (counting sort); the rest (behind the camera, outside) are "far"
+  // and searched in a tree of their own.
+  std::vector<int32_t> cell_of(static_cast<size_t>(m), -1);
+  std::vector<int32_t> far;
+  std::vector<int32_t> start(static_cast<size_t>(cells_x) * cells_y + 1, 0);
+  for (Eigen::Index i = 0; i < m; ++i) {
+    const Eigen::Vector3f p = cam_from_map * (cloud.col(i) - cam.centre);
+    if (p.z() > 1e-6f) {
+      const double cu = (cam.fx * p.x() / p.z() + cam.cx + margin) / cell;
+      const double cv = (cam.fy * p.y() / p.z() + cam.cy + margin) / cell;
+      if (cu >= 0 && cu < cells_x && cv >= 0 && cv < cells_y) {
+        const int32_t id = static_cast<int32_t>(cv) * cells_x + static_cast<int32_t>(cu);
+        cell_of[static_cast<size_t>(i)] = id;
+        ++start[static_cast<size_t>(id) + 1];
+        continue;
+      }
+    }
+    far.push_back(static_cast<int32_t>(i));
+  }
+  auto pixel = [&](int r, int c) {
+    return &map.xyz[(static_cast<size_t>(r) * stride * map.width +
+                     static_cast<size_t>(c) * stride) *
+                    3];
+  };
+  if (far.size() * 4 > static_cast<size_t>(m)) {  // Mostly outside this view: the tree.
+    Eigen::Matrix3Xf pixels(3, static_cast<Eigen::Index>(grid_w) * grid_h);
+    for (int r = 0; r < grid_h; ++r) {
+      for (int c = 0; c < grid_w; ++c) {
+        pixels.col(static_cast<Eigen::Index>(r) * grid_w + c) =
+            Eigen::Map<const Eigen::Vector3f>(pixel(r, c));
+      }
+    }
+    return cloud_tree.Knn(pixels, 1, KdTree::QueryOrder::kAsGiven);
+  }
+  for (size_t c = 1; c < start.size(); ++c) start[c] += start[c - 1];
+  // The points in cell order, coordinates contiguous.
+  std::vector<float> sorted_xyz(static_cast<size_t>(start.back()) * 3);
+  std::vector<int32_t> sorted_index(static_cast<size_t>(start.back()));
+  {
+    std::vector<int32_t> next(start.begin(), start.end() - 1);
+    for (Eigen::Index i = 0; i < m; ++i) {
+      const int32_t c = cell_of[static_cast<size_t>(i)];
+      if (c < 0) continue;
+      const int32_t at = next[static_cast<size_t>(c)]++;
+      sorted_index[static_cast<size_t>(at)] = static_cast<int32_t>(i);
+      std::copy_n(cloud.col(i).data(), 3, &sorted_xyz[static_cast<size_t>(at) * 3]);
+    }
+  }
+  Eigen::Matrix3Xf far_points(3, static_cast<Eigen::Index>(far.size()));
+  for (size_t i = 0; i < far.size(); ++i)
+    far_points.col(static_cast<Eigen::Index>(i)) = cloud.col(far[i]);
+  const std::unique_ptr<KdTree> far_tree =
+      far.empty() ? nullptr : std::make_unique<KdTree>(far_points);
+  std::vector<int64_t> out(static_cast<size_t>(grid_w) * grid_h);
+  // Pixels at the camera centre (no depth) all have the same position: one search.
+  Eigen::Vector3f last_fallback =
+      Eigen::Vector3f::Constant(std::numeric_limits<float>::quiet_NaN());
+  int64_t last_fallback_index = -1;
+  for (int r = 0; r < grid_h; ++r) {
+    for (int c = 0; c < grid_w; ++c) {
+      const float* x = pixel(r, c);
+      const Eigen::Map<const Eigen::Vector3f> query(x);
+      const float z = (cam_from_map * (query - cam.centre)).z();
+      int64_t& result = out[static_cast<size_t>(r) * grid_w + c];
+      if (!(z > 1e-6f)) {
+        if (query != last_fallback) {
+          last_fallback = query;
+          last_fallback_index = cloud_tree.Knn(query, 1)[0];
+        }
+        result = last_fallback_index;
+        continue;
+      }
+      float best = std::numeric_limits<float>::max();
+      int64_t best_index = -1;
+      // The pixel's position in cells, and its distance to its own cell's border (pixels).
+      const double u = c * stride + margin, v = r * stride + margin;
+      const int cu = static_cast<int>(u / cell), cv = static_cast<int>(v / cell);
+      const double edge =
+          std::min({u - cu * cell, (cu + 1) * cell - u, v - cv * cell, (cv + 1) * cell - v});
+      const int max_ring =
+          std::min(kMaxRing, std::max({cu, cells_x - 1 - cu, cv, cells_y - 1 - cv}));
+      auto visit = [&](int y, int xc) {
+        if (y < 0 || y >= cells_y || xc < 0 || xc >= cells_x) return;
+        const size_t id = static_cast<size_t>(y) * cells_x + xc;
+        for (int32_t at = start[id]; at < start[id + 1]; ++at) {
+          const float d = SquaredDistance(&sorted_xyz[static_cast<size_t>(at) * 3], x);
+          if (d < best) best = d, best_index = sorted_index[static_cast<size_t>(at)];
+        }
+      };
+      bool settled = false;
+      for (int ring = 0; ring <= max_ring; ++ring) {
+        if (ring == 0) {
+          visit(cv, cu);
+        } else {
+          for (int xc = cu - ring; xc <= cu + ring; ++xc) {
+            visit(cv - ring, xc);
+            visit(cv + ring, xc);
+          }
+          for (int y = cv - ring + 1; y < cv + ring; ++y) {
+            visit(y, cu - ring);
+            visit(y, cu + ring);
+          }
+        }
+        // A point in a cell not visited yet projects at least ring·cell + edge pixels from the
+        // pixel along u or v: its ray makes an angle θ with the pixel's with
+        // sin θ >= that / (f_max·rho), so it lies at least z·sin θ from the pixel's position.
+        const double bound = z * (ring * cell + edge) / (f_max * rho) - kSlack_m;
+        if (best_index >= 0 && bound > 0 && static_cast<double>(best) < bound * bound) {
+          settled = true;
+          break;
+        }
+      }
+      // Settled: the nearest of the gridded points; a far point may still be nearer. Not settled
+      // within kMaxRing rings (sparse or grazing surfaces): the tree of every point, searched
+      // within the best distance found so far.
+      const float within = best_index >= 0 ? best * (1 + 1e-6f) + 1e-12f : best;
+      const int64_t other = settled ? (far_tree ? far_tree->NearestWithin(query, within) : -1)
+                                    : cloud_tree.NearestWithin(query, within);
+      if (other >= 0) {
+        const int64_t index = settled ? far[static_cast<size_t>(other)] : other;
+        if (best_index < 0 || SquaredDistance(cloud.col(index).data(), x) < best) {
+          best_index = index;
+        }
+      }
+      result = best_index;
+    }
+  }
+  return out;
+}
 
 // r2p and p2r of one stage: `cloud` is the view-major stage cloud.
 StageFusionIndices StageIndices(const Eigen::Matrix3Xf& cloud,
@@ -231,10 +555,18 @@ StageFusionIndices StageIndices(const Eigen::Matrix3Xf& cloud,
   const KdTree cloud_tree(cloud);
   StageFusionIndices out;
   for (size_t v = 0; v < views; ++v) {
-    const PixelTrees::Entry& pixels = trees->Get(v, stride);
-    out.r2p.push_back(pixels.tree->Knn(
-        cloud.middleCols(static_cast<Eigen::Index>(v) * per_view, per_view), pixels_per_point));
-    out.p2r.push_back(cloud_tree.Knn(pixels.pixels, 1, KdTree::QueryOrder::kAsGiven));
+    const Eigen::Matrix3Xf view_points =
+        cloud.middleCols(static_cast<Eigen::Index>(v) * per_view, per_view);
+    if (trees->map(v).camera) {
+      out.r2p.push_back(WindowKnn(trees->map(v), stride, view_points, pixels_per_point));
+    } else {
+      out.r2p.push_back(trees->Get(v, stride).tree->Knn(view_points, pixels_per_point));
+    }
+    if (trees->map(v).camera) {
+      out.p2r.push_back(ProjectedNearest(trees->map(v), stride, cloud, cloud_tree));
+    } else {
+      out.p2r.push_back(cloud_tree.Knn(trees->Pixels(v, stride), 1, KdTree::QueryOrder::kAsGiven));
+    }
   }
   return out;
 }

@@ -8,6 +8,7 @@
 
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <vector>
 
 namespace symfm6d::preprocess {
@@ -34,6 +35,9 @@ class KdTree {
   std::vector<int64_t> Knn(const Eigen::Matrix3Xf& queries,
                            int k,
                            QueryOrder order = QueryOrder::kSpatial) const;
+  /// The nearest point to `query` among those nearer than sqrt(max_squared_distance), or −1
+  /// when there is none (a search that starts from that bound).
+  int64_t NearestWithin(const Eigen::Vector3f& query, float max_squared_distance) const;
 
  private:
   struct Impl;
@@ -72,10 +76,22 @@ struct PointPyramid {
 /// and, for stride sub-sampling, of views·sub_sampling^num_layers so that views stay separate).
 PointPyramid BuildPointPyramid(const Eigen::Matrix3Xf& cloud, const PyramidOptions& options = {});
 
+/// The camera that saw an XYZ map: every map pixel (u, v) lies on the ray from `centre` through
+/// that pixel of `intrinsics` (missing pixels at the centre itself), in the map's frame.
+struct MapCamera {
+  double fx = 0, fy = 0, cx = 0, cy = 0;  ///< Intrinsics of the full-resolution map, pixels.
+  Eigen::Matrix3f map_from_cam_rotation = Eigen::Matrix3f::Identity();
+  Eigen::Vector3f centre = Eigen::Vector3f::Zero();  ///< The camera centre in the map's frame.
+};
+
 /// An H×W×3 XYZ map (row-major, xyz interleaved, metres) of one view.
 struct XyzMap {
   int width = 0, height = 0;
   std::vector<float> xyz;
+  /// When set, the pixel neighbours of points (r2p) are found by an exact search over image
+  /// windows instead of a k-d tree of the map's pixels (same distances; see BuildFusionIndices).
+  /// Kept by Downsample.
+  std::optional<MapCamera> camera;
   /// The map picked at pixels (s·r, s·c): the top-left pixel of every s×s block, no averaging,
   /// size ceil(H/s) × ceil(W/s), as the reference's xyz map down-sampling.
   XyzMap Downsample(int stride) const;
@@ -106,7 +122,12 @@ struct FusionIndices {
 };
 
 /// The fusion indices of a pyramid built from a view-major cloud of `maps.size()` views with the
-/// same number of points each. `maps` are full-resolution XYZ maps in view 0's frame (pixels
+/// same number of points each. r2p of a map with a camera comes from a window search on the
+/// stride-s pixel grid around the point's projection: a pixel whose ray makes the angle θ with
+/// the point's ray lies at least |P − centre|·sin θ from P, which bounds every pixel outside the
+/// window searched so far, and the search stops once the k-th neighbour is nearer than that
+/// bound (exact: the same distances as the k-d tree, ties aside); p2r always uses a k-d tree of
+/// the stage cloud. `maps` are full-resolution XYZ maps in view 0's frame (pixels
 /// without depth keep the position they got from the transform, as the reference does). Encoder
 /// stage i uses the kept points of layer i; decoder stage j uses cld_xyz{num_layers − 1 − j}.
 FusionIndices BuildFusionIndices(const PointPyramid& pyramid,

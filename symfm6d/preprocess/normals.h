@@ -5,7 +5,11 @@
 
 #include "symfm6d/geometry/camera.h"
 
+#include <Eigen/Core>
 #include <opencv2/core.hpp>
+
+#include <cstdint>
+#include <vector>
 
 namespace symfm6d::preprocess {
 
@@ -27,5 +31,14 @@ struct NormalOptions {
 cv::Mat ComputeNormals(const cv::Mat& depth_mm,
                        const geometry::PinholeCamera& camera,
                        const NormalOptions& options = {});
+
+/// The same normals at the given pixels only (row-major indices y·W + x), exactly the values
+/// ComputeNormals gives there, including the 3×3 median (with OpenCV's replicated border). Costs
+/// 9 plane fits per pixel instead of one per image pixel: the samplers need 12,800 of 307,200.
+/// Returns [pixels.size()] normals. Throws as ComputeNormals, and on a pixel outside the image.
+std::vector<Eigen::Vector3f> ComputeNormalsAt(const cv::Mat& depth_mm,
+                                              const geometry::PinholeCamera& camera,
+                                              const std::vector<int32_t>& pixels,
+                                              const NormalOptions& options = {});
 
 }  // namespace symfm6d::preprocess

@@ -79,7 +79,8 @@ std::optional<Sample> BuildSample(const std::vector<ViewInput>& views,
     if (!chosen.has_value()) return std::nullopt;
     SYMFM6D_LOG_DEBUG("BuildSample view {}: sampled {:.1f} ms", v, stage.ElapsedMilliseconds());
     const cv::Mat depth_mm = depth * 1000.0;
-    const cv::Mat normals = ComputeNormals(depth_mm, view.camera, options.normals);
+    const std::vector<Eigen::Vector3f> normals =
+        ComputeNormalsAt(depth_mm, view.camera, *chosen, options.normals);
     SYMFM6D_LOG_DEBUG("BuildSample view {}: normals {:.1f} ms", v, stage.ElapsedMilliseconds());
     const Eigen::Matrix3f normal_rotation =
         options.rotate_normals ? R : Eigen::Matrix3f::Identity();
@@ -88,12 +89,10 @@ std::optional<Sample> BuildSample(const std::vector<ViewInput>& views,
       const Eigen::Index col = static_cast<Eigen::Index>(v) * n + i;
       const Eigen::Vector3f point = R * xyz_points.col(p) + t;
       const cv::Vec3b colour = view.rgb.at<cv::Vec3b>(p / width, p % width);
-      const cv::Vec3f nrm = normals.at<cv::Vec3f>(p / width, p % width);
       sample.points.col(col) = point;
       sample.features.block<3, 1>(0, col) = point;
       sample.features.block<3, 1>(3, col) = Eigen::Vector3f(colour[0], colour[1], colour[2]);
-      sample.features.block<3, 1>(6, col) =
-          normal_rotation * Eigen::Vector3f(nrm[0], nrm[1], nrm[2]);
+      sample.features.block<3, 1>(6, col) = normal_rotation * normals[static_cast<size_t>(i)];
       if (!view.object_index.empty())
         object_of_point[col] = view.object_index.at<int32_t>(p / width, p % width);
     }
@@ -101,6 +100,8 @@ std::optional<Sample> BuildSample(const std::vector<ViewInput>& views,
     maps[v].width = width;
     maps[v].height = height;
     maps[v].xyz = std::move(xyz);
+    maps[v].camera =
+        MapCamera{view.camera.fx, view.camera.fy, view.camera.cx, view.camera.cy, R, t};
     sample.choose.push_back(*chosen);
     sample.rgb.push_back(view.rgb);
   }

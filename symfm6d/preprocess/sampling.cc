@@ -45,8 +45,11 @@ PointTargets ComputePointTargets(const Eigen::Matrix3Xf& points_in_cam0,
   SYMFM6D_CHECK(num_hypotheses >= 1, "ComputePointTargets: num_hypotheses must be >= 1");
   const int k = objects.empty() ? 0 : static_cast<int>(objects[0].keypoints_in_obj.cols());
   const int s_max = num_hypotheses;
-  // Per object and hypothesis: keypoints then centre in view 0's frame.
-  std::vector<std::vector<Eigen::Matrix3Xf>> targets(objects.size());
+  PointTargets out;
+  out.num_keypoints = k;
+  out.num_hypotheses = s_max;
+  // Per object: every hypothesis's keypoints then centre in view 0's frame.
+  out.hypothesis_targets.resize(objects.size());
   for (size_t o = 0; o < objects.size(); ++o) {
     const ObjectTarget& object = objects[o];
     SYMFM6D_CHECK(object.class_id > 0, "ComputePointTargets: object ", o, " has class id ",
@@ -60,19 +63,17 @@ PointTargets ComputePointTargets(const Eigen::Matrix3Xf& points_in_cam0,
                   " symmetry hypotheses but only ", s_max, " slots");
     Eigen::Matrix3Xd model(3, k + 1);
     model << object.keypoints_in_obj, object.centre_in_obj;
-    for (const geometry::Rigid3d& sym : hypotheses) {
-      targets[o].push_back((object.cam0_from_obj * sym).TransformFloat(model.cast<float>()));
+    Eigen::Matrix3Xf& targets = out.hypothesis_targets[o];
+    targets.resize(3, static_cast<Eigen::Index>(hypotheses.size()) * (k + 1));
+    for (size_t s = 0; s < hypotheses.size(); ++s) {
+      targets.middleCols(static_cast<Eigen::Index>(s) * (k + 1), k + 1) =
+          (object.cam0_from_obj * hypotheses[s]).TransformFloat(model.cast<float>());
     }
   }
-  PointTargets out;
-  out.num_keypoints = k;
-  out.num_hypotheses = s_max;
   out.labels.assign(n, 0);
+  out.object_of_point = object_of_point;
   out.kp_offsets = Eigen::MatrixXf::Zero(n, 3 * k);
   out.ctr_offsets = Eigen::MatrixXf::Zero(n, 3);
-  out.sym_kp_offsets = Eigen::MatrixXf::Zero(n, 3 * k * s_max);
-  out.sym_ctr_offsets = Eigen::MatrixXf::Zero(n, 3 * s_max);
-  out.sym_valid = Eigen::Matrix<uint8_t, Eigen::Dynamic, Eigen::Dynamic>::Zero(n, s_max);
   for (Eigen::Index i = 0; i < n; ++i) {
     const int32_t o = object_of_point[i];
     if (o < 0) continue;
@@ -80,18 +81,9 @@ PointTargets ComputePointTargets(const Eigen::Matrix3Xf& points_in_cam0,
                   " belongs to object ", o, " of ", objects.size());
     out.labels[i] = objects[o].class_id;
     const Eigen::Vector3f p = points_in_cam0.col(i);
-    for (size_t s = 0; s < targets[o].size(); ++s) {
-      const Eigen::Matrix3Xf& t = targets[o][s];
-      for (int j = 0; j < k; ++j) {
-        const Eigen::Vector3f offset = p - t.col(j);
-        out.sym_kp_offsets.block<1, 3>(i, (s * k + j) * 3) = offset.transpose();
-        if (s == 0) out.kp_offsets.block<1, 3>(i, 3 * j) = offset.transpose();
-      }
-      const Eigen::Vector3f centre_offset = p - t.col(k);
-      out.sym_ctr_offsets.block<1, 3>(i, 3 * s) = centre_offset.transpose();
-      if (s == 0) out.ctr_offsets.row(i) = centre_offset.transpose();
-      out.sym_valid(i, s) = 1;
-    }
+    const Eigen::Matrix3Xf& t = out.hypothesis_targets[o];
+    for (int j = 0; j < k; ++j) out.kp_offsets.block<1, 3>(i, 3 * j) = (p - t.col(j)).transpose();
+    out.ctr_offsets.row(i) = (p - t.col(k)).transpose();
   }
   return out;
 }

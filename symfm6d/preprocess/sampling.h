@@ -36,19 +36,24 @@ struct ObjectTarget {
   std::vector<geometry::Rigid3d> symmetries;
 };
 
-/// Per-point targets of a sample with N points, K keypoints and S hypothesis slots.
+/// Per-point targets of a sample with N points, K keypoints and S hypothesis slots. The offsets
+/// to the symmetry hypotheses (N × S × (K + 1) × 3, 59 MB for a 3-view sample) are not stored:
+/// they are point − hypothesis_targets[object_of_point], expanded where they are consumed
+/// (data::ToBatch).
 struct PointTargets {
-  std::vector<int32_t> labels;  ///< N class ids, 0 = background.
+  std::vector<int32_t> labels;           ///< N class ids, 0 = background.
+  std::vector<int32_t> object_of_point;  ///< N indices into the sample's objects, −1 = background.
   Eigen::MatrixXf kp_offsets;  ///< N × 3K: point − keypoint k at columns 3k..3k+2; 0 off-object.
   Eigen::MatrixXf ctr_offsets;  ///< N × 3: point − centre; 0 off-object.
-  /// N × (S·3K): point − (symmetry s applied to) keypoint k at columns (s·K + k)·3; 0 where
-  /// invalid.
-  Eigen::MatrixXf sym_kp_offsets;
-  Eigen::MatrixXf sym_ctr_offsets;  ///< N × 3S.
-  /// N × S: 1 where hypothesis s exists for the point's object (slot 0, the identity, always for
-  /// object points), 0 otherwise (background, fewer symmetries than S).
-  Eigen::Matrix<uint8_t, Eigen::Dynamic, Eigen::Dynamic> sym_valid;
+  /// Per object o: 3 × (S_o·(K + 1)), view 0's frame, metres: hypothesis s (symmetry s applied
+  /// to the object, identity first) has its K keypoints at columns s·(K + 1)..s·(K + 1) + K − 1
+  /// and its centre at column s·(K + 1) + K. S_o <= S; slots past S_o are invalid.
+  std::vector<Eigen::Matrix3Xf> hypothesis_targets;
   int num_keypoints = 0, num_hypotheses = 0;
+  /// S_o of object o.
+  int HypothesesOf(size_t object) const {
+    return static_cast<int>(hypothesis_targets[object].cols()) / (num_keypoints + 1);
+  }
 };
 
 /// Targets for `points_in_cam0` (3×N, metres) where `object_of_point[i]` is the index into

@@ -1,6 +1,7 @@
 #include "symfm6d/data/tensors.h"
 
 #include "symfm6d/core/check.h"
+#include "symfm6d/geometry/symmetry.h"
 
 #include <gtest/gtest.h>
 
@@ -30,6 +31,19 @@ preprocess::ObjectTarget Object() {
   object.cam0_from_obj = geometry::Rigid3d(Eigen::Matrix3d::Identity(), Eigen::Vector3d(0, 0, 0.7));
   object.keypoints_in_obj = 0.03 * Eigen::Matrix3Xd::Random(3, 8);
   return object;
+}
+
+preprocess::Sample MakeSample(int views, uint64_t seed) {
+  std::vector<preprocess::ViewInput> inputs;
+  for (int v = 0; v < views; ++v)
+    inputs.push_back(TopDownView({0.05 * v, 0.0}, 0.7 + 0.05 * v, 0.3 * v, 10));
+  preprocess::SampleOptions options;
+  options.sampling.points_per_view = 1024;
+  std::mt19937_64 rng(seed);
+  std::optional<preprocess::Sample> sample =
+      preprocess::BuildSample(inputs, {Object()}, options, rng);
+  SYMFM6D_CHECK(sample.has_value(), "no sample");
+  return std::move(*sample);
 }
 
 Batch MakeBatch(int views, uint64_t seed) {
@@ -72,6 +86,47 @@ TEST(ToBatch, ShapesOfATwoViewSample) {
   const torch::Tensor kps = batch.input.cld_xyz[0][0].index({on_object}).unsqueeze(1) -
                             batch.targets.kp_offsets[0].index({on_object});
   EXPECT_LT((kps - kps[0]).abs().max().item<float>(), 1e-5);
+}
+
+// The symmetry-hypothesis offsets are expanded from the objects' hypothesis targets: point −
+// offset is hypothesis s of the point's object where it exists, zero and invalid elsewhere.
+TEST(ToBatch, ExpandsTheSymmetryHypothesesOfEveryPoint) {
+  preprocess::Sample sample = MakeSample(1, 3);
+  preprocess::ObjectTarget symmetric = Object();
+  symmetric.class_id = 9;
+  geometry::ObjectSymmetry symmetry;
+  symmetry.continuous.push_back({Eigen::Vector3d::UnitZ(), Eigen::Vector3d::Zero()});
+  symmetric.symmetries = geometry::SymmetryHypotheses(symmetry, 16);
+  const std::vector<preprocess::ObjectTarget> objects = {Object(), symmetric};
+  const int64_t n = sample.points.cols();
+  std::vector<int32_t> object_of_point(static_cast<size_t>(n));
+  for (int64_t i = 0; i < n; ++i) object_of_point[static_cast<size_t>(i)] = i % 3 - 1;
+  sample.targets = preprocess::ComputePointTargets(sample.points, object_of_point, objects, 16);
+  const Targets t = ToBatch(sample).targets;
+  ASSERT_EQ(t.sym_kp_offsets.sizes(), (std::vector<int64_t>{1, n, 16, 8, 3}));
+  ASSERT_EQ(t.sym_ctr_offsets.sizes(), (std::vector<int64_t>{1, n, 16, 3}));
+  ASSERT_EQ(t.sym_valid.sizes(), (std::vector<int64_t>{1, n, 16}));
+  for (int64_t i = 0; i < 30; ++i) {
+    const int o = object_of_point[static_cast<size_t>(i)];
+    const int hypotheses = o < 0 ? 0 : sample.targets.HypothesesOf(static_cast<size_t>(o));
+    const Eigen::Vector3f point = sample.points.col(i);
+    for (int s = 0; s < 16; ++s) {
+      ASSERT_EQ(t.sym_valid[0][i][s].item<bool>(), s < hypotheses) << i << " " << s;
+      for (int k = 0; k < 9; ++k) {
+        const torch::Tensor offset =
+            k < 8 ? t.sym_kp_offsets[0][i][s][k] : t.sym_ctr_offsets[0][i][s];
+        const Eigen::Vector3f expected =
+            s < hypotheses
+                ? Eigen::Vector3f(point - sample.targets.hypothesis_targets[o].col(s * 9 + k))
+                : Eigen::Vector3f::Zero();
+        for (int c = 0; c < 3; ++c)
+          ASSERT_EQ(offset[c].item<float>(), expected[c]) << i << " " << s;
+      }
+    }
+  }
+  // Slot 0 is the plain target.
+  EXPECT_TRUE(torch::equal(t.sym_kp_offsets.select(2, 0), t.kp_offsets));
+  EXPECT_TRUE(torch::equal(t.sym_ctr_offsets.select(2, 0), t.ctr_offsets.squeeze(2)));
 }
 
 TEST(ToBatch, TheNetworkRunsOnPreprocessedSamples) {

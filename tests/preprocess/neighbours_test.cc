@@ -2,6 +2,7 @@
 
 #include "symfm6d/core/check.h"
 
+#include <Eigen/Geometry>
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -102,6 +103,9 @@ TEST(BuildPointPyramid, StrideSubSamplingKeepsEveryFourthPoint) {
   const PointPyramid p = BuildPointPyramid(cloud, options);
   for (Eigen::Index j = 0; j < p.xyz[1].cols(); ++j) EXPECT_EQ(p.xyz[1].col(j), cloud.col(4 * j));
   EXPECT_EQ(p.pool[0][16 * 5 + 3], p.neighbours[0][16 * 20 + 3]);
+  // Up-sampling indices come from the neighbour lists (with a search for the rest): the same as a
+  // plain search.
+  for (int i = 0; i < 4; ++i) EXPECT_EQ(p.upsample[i], BruteKnn(p.Kept(i), p.xyz[i], 1)) << i;
 }
 
 TEST(BuildPointPyramid, BadSizesAreErrors) {
@@ -158,6 +162,101 @@ TEST(BuildFusionIndices, EachViewGathersFromItsOwnMapAndScattersFromTheFusedClou
   }
   std::vector<XyzMap> mismatched = {RandomMap(64, 48, 8), RandomMap(32, 48, 9)};
   EXPECT_THROW(BuildFusionIndices(p, mismatched), core::Error);
+}
+
+// A depth map of view `v`: a table plane with a box on it, holes, seen from a pose around the
+// scene; the map is in view 0's frame, the camera attached.
+XyzMap SceneMap(const Eigen::Matrix3f& map_from_cam, const Eigen::Vector3f& centre, uint32_t seed) {
+  const double fx = 120, fy = 118, cx = 63.5, cy = 47.5;
+  const int width = 128, height = 96;
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<float> unit(0.f, 1.f);
+  XyzMap map;
+  map.width = width;
+  map.height = height;
+  map.camera = MapCamera{fx, fy, cx, cy, map_from_cam, centre};
+  for (int v = 0; v < height; ++v) {
+    for (int u = 0; u < width; ++u) {
+      float z = 0.8f + 0.3f * static_cast<float>(v) / height;  // A slanted plane.
+      if (u > 40 && u < 70 && v > 30 && v < 60) z = 0.6f;      // A box: depth steps.
+      z += 0.002f * unit(rng);       // Noise: a regular grid would tie its neighbours everywhere.
+      if (unit(rng) < 0.05f) z = 0;  // Holes: the camera centre.
+      const Eigen::Vector3f in_cam(static_cast<float>((u - cx) * z / fx),
+                                   static_cast<float>((v - cy) * z / fy), z);
+      const Eigen::Vector3f p = map_from_cam * in_cam + centre;
+      map.xyz.insert(map.xyz.end(), {p.x(), p.y(), p.z()});
+    }
+  }
+  return map;
+}
+
+// The image-window r2p search must find what the k-d tree finds: the same distances for every
+// neighbour, on maps with holes, depth steps and a second view seen through a rotation.
+TEST(BuildFusionIndices, WindowSearchFindsTheSameNeighboursAsTheTree) {
+  const Eigen::Matrix3f rotation =
+      Eigen::AngleAxisf(0.4f, Eigen::Vector3f(0.2f, 1, 0.1f).normalized()).toRotationMatrix();
+  std::vector<XyzMap> maps = {SceneMap(Eigen::Matrix3f::Identity(), Eigen::Vector3f::Zero(), 1),
+                              SceneMap(rotation, Eigen::Vector3f(-0.3f, 0.05f, 0.1f), 2)};
+  // Each view's points: distinct valid pixels of its own map, plus one repeated point (as
+  // wrap-padding repeats them).
+  const int per_view = 1024;
+  Eigen::Matrix3Xf cloud(3, 2 * per_view);
+  std::mt19937 rng(3);
+  for (int v = 0; v < 2; ++v) {
+    std::vector<int> valid;
+    for (int p = 0; p < 128 * 96; ++p) {
+      if (maps[v].xyz[3 * p + 2] != maps[v].camera->centre.z()) valid.push_back(p);
+    }
+    std::shuffle(valid.begin(), valid.end(), rng);
+    for (int i = 0; i < per_view; ++i) {
+      cloud.col(v * per_view + i) = Eigen::Map<const Eigen::Vector3f>(&maps[v].xyz[3 * valid[i]]);
+    }
+  }
+  cloud.col(5) = cloud.col(6);
+  PyramidOptions options;
+  options.stride_sub_sampling = true;
+  const PointPyramid pyramid = BuildPointPyramid(cloud, options);
+  FusionOptions fusion;
+  fusion.decoder_strides = {4, 2, 1};
+  const FusionIndices window = BuildFusionIndices(pyramid, maps, fusion);
+  std::vector<XyzMap> plain = maps;
+  for (XyzMap& map : plain) map.camera.reset();
+  const FusionIndices tree = BuildFusionIndices(pyramid, plain, fusion);
+  auto check = [&](const StageFusionIndices& a, const StageFusionIndices& b,
+                   const Eigen::Matrix3Xf& stage, int stride, const std::string& what) {
+    const Eigen::Index n = stage.cols() / 2;
+    for (int v = 0; v < 2; ++v) {
+      const Eigen::Matrix3Xf pixels = maps[v].Downsample(stride).Points();
+      ASSERT_EQ(a.r2p[v].size(), b.r2p[v].size()) << what;
+      size_t same = 0;
+      for (size_t j = 0; j < a.r2p[v].size(); ++j) {
+        const Eigen::Vector3f q = stage.col(v * n + static_cast<Eigen::Index>(j / 16));
+        ASSERT_FLOAT_EQ((pixels.col(a.r2p[v][j]) - q).squaredNorm(),
+                        (pixels.col(b.r2p[v][j]) - q).squaredNorm())
+            << what << " view " << v << " entry " << j;
+        same += a.r2p[v][j] == b.r2p[v][j];
+      }
+      EXPECT_GT(static_cast<double>(same) / a.r2p[v].size(), 0.99) << what;
+      ASSERT_EQ(a.p2r[v].size(), static_cast<size_t>(pixels.cols())) << what;
+      size_t same_p2r = 0;
+      for (size_t j = 0; j < a.p2r[v].size(); ++j) {
+        const Eigen::Vector3f pixel = pixels.col(static_cast<Eigen::Index>(j));
+        ASSERT_FLOAT_EQ((stage.col(a.p2r[v][j]) - pixel).squaredNorm(),
+                        (stage.col(b.p2r[v][j]) - pixel).squaredNorm())
+            << what << " view " << v << " pixel " << j;
+        same_p2r += a.p2r[v][j] == b.p2r[v][j];
+      }
+      EXPECT_GT(static_cast<double>(same_p2r) / a.p2r[v].size(), 0.99) << what;
+    }
+  };
+  for (int i = 0; i < 4; ++i) {
+    check(window.encoder[i], tree.encoder[i], pyramid.Kept(i), fusion.encoder_strides[i],
+          "encoder " + std::to_string(i));
+  }
+  for (int j = 0; j < 3; ++j) {
+    check(window.decoder[j], tree.decoder[j], pyramid.xyz[3 - j], fusion.decoder_strides[j],
+          "decoder " + std::to_string(j));
+  }
 }
 
 }  // namespace

@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <random>
 
 namespace symfm6d::preprocess {
 namespace {
@@ -111,6 +112,45 @@ TEST(ComputeNormals, BadInputsAreErrors) {
   NormalOptions options;
   options.radius = 0;
   EXPECT_THROW(ComputeNormals(cv::Mat::zeros(120, 160, CV_32F), c, options), core::Error);
+}
+
+// The sampled-pixel variant must give exactly the full image's values, median and border
+// included, on depth with holes, steps and far pixels.
+TEST(ComputeNormalsAt, EqualsTheFullImageAtEveryRequestedPixel) {
+  const geometry::PinholeCamera c = Camera();
+  cv::Mat depth = PlaneDepth(c, Eigen::Vector3d(0.3, -0.2, 1).normalized(), 0.7);
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<float> unit(0.f, 1.f);
+  for (int v = 0; v < c.height; ++v) {
+    for (int u = 0; u < c.width; ++u) {
+      float& z = depth.at<float>(v, u);
+      if (u > 60 && u < 100 && v > 40 && v < 80) z -= 150.f;  // A box in front: depth steps.
+      if (unit(rng) < 0.1f) z = 0.f;                          // Holes.
+      if (u > 140) z = 2500.f;                                // Beyond max_depth_mm.
+    }
+  }
+  std::vector<int32_t> pixels = {0, c.width - 1, c.width * c.height - 1, 5 * c.width + 5};
+  for (int i = 0; i < 2000; ++i)
+    pixels.push_back(static_cast<int32_t>(rng() % (c.width * c.height)));
+  for (const bool median : {true, false}) {
+    for (const bool approximation : {true, false}) {
+      NormalOptions options;
+      options.median = median;
+      options.reference_approximation = approximation;
+      const cv::Mat full = ComputeNormals(depth, c, options);
+      const std::vector<Eigen::Vector3f> at = ComputeNormalsAt(depth, c, pixels, options);
+      ASSERT_EQ(at.size(), pixels.size());
+      int nonzero = 0;
+      for (size_t i = 0; i < pixels.size(); ++i) {
+        const cv::Vec3f n = full.at<cv::Vec3f>(pixels[i] / c.width, pixels[i] % c.width);
+        ASSERT_EQ(at[i], Eigen::Vector3f(n[0], n[1], n[2]))
+            << "pixel " << pixels[i] << " median " << median << " approximation " << approximation;
+        nonzero += at[i].squaredNorm() > 0;
+      }
+      EXPECT_GT(nonzero, 1000);  // Most requested pixels have a normal.
+    }
+  }
+  EXPECT_THROW(ComputeNormalsAt(depth, c, {c.width * c.height}), core::Error);
 }
 
 }  // namespace

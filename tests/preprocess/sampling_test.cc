@@ -84,7 +84,6 @@ TEST(ComputePointTargets, PointMinusOffsetIsTheKeypoint) {
     const int o = object_of_point[i];
     if (o < 0) {
       EXPECT_EQ(t.kp_offsets.row(i).cwiseAbs().sum(), 0.f);
-      EXPECT_EQ(t.sym_valid.row(i).cast<int>().sum(), 0);
       continue;
     }
     for (int k = 0; k < 8; ++k) {
@@ -99,8 +98,10 @@ TEST(ComputePointTargets, PointMinusOffsetIsTheKeypoint) {
         (objects[o].cam0_from_obj * objects[o].centre_in_obj).cast<float>();
     EXPECT_LT((points.col(i) - t.ctr_offsets.row(i).transpose() - centre).norm(), 1e-6);
   }
-  EXPECT_EQ(t.sym_valid.row(0).cast<int>().sum(), 1);   // Non-symmetric: the identity only.
-  EXPECT_EQ(t.sym_valid.row(1).cast<int>().sum(), 16);  // Continuous axis: 16 hypotheses.
+  EXPECT_EQ(t.object_of_point, object_of_point);
+  ASSERT_EQ(t.hypothesis_targets.size(), 2u);
+  EXPECT_EQ(t.HypothesesOf(0), 1);   // Non-symmetric: the identity only.
+  EXPECT_EQ(t.HypothesesOf(1), 16);  // Continuous axis: 16 hypotheses.
 }
 
 TEST(ComputePointTargets, HypothesesAreTheKeypointsMovedByEachSymmetry) {
@@ -112,13 +113,18 @@ TEST(ComputePointTargets, HypothesesAreTheKeypointsMovedByEachSymmetry) {
       const Eigen::Vector3d moved =
           objects[0].cam0_from_obj *
           (objects[0].symmetries[s] * Eigen::Vector3d(objects[0].keypoints_in_obj.col(k)));
-      const Eigen::Vector3f recovered =
-          points.col(1) - t.sym_kp_offsets.block<1, 3>(1, (s * 8 + k) * 3).transpose();
-      EXPECT_LT((recovered - moved.cast<float>()).norm(), 1e-6) << s << " " << k;
+      EXPECT_LT((t.hypothesis_targets[0].col(s * 9 + k) - moved.cast<float>()).norm(), 1e-6)
+          << s << " " << k;
     }
+    const Eigen::Vector3d centre =
+        objects[0].cam0_from_obj * (objects[0].symmetries[s] * objects[0].centre_in_obj);
+    EXPECT_LT((t.hypothesis_targets[0].col(s * 9 + 8) - centre.cast<float>()).norm(), 1e-6);
   }
-  // Slot 0 is the plain target.
-  EXPECT_TRUE(t.sym_kp_offsets.block(0, 0, 2, 24).isApprox(t.kp_offsets));
+  // Hypothesis 0 is the plain target.
+  for (int k = 0; k < 8; ++k) {
+    const Eigen::Vector3f plain = t.kp_offsets.block<1, 3>(1, 3 * k).transpose();
+    EXPECT_EQ(Eigen::Vector3f(points.col(1) - t.hypothesis_targets[0].col(k)), plain);
+  }
 }
 
 TEST(ComputePointTargets, InconsistentInputsAreErrors) {
