@@ -3,6 +3,8 @@
 #include "symfm6d/core/check.h"
 #include "symfm6d/tensor/tensor.h"
 
+#include <algorithm>
+
 namespace symfm6d::data {
 namespace {
 
@@ -82,37 +84,41 @@ Batch ToBatch(const preprocess::Sample& sample) {
                    .to(torch::kInt64);
   out.kp_offsets = RowMajor(t.kp_offsets, {1, total, kps, 3});
   out.ctr_offsets = RowMajor(t.ctr_offsets, {1, total, 1, 3});
-  // The offsets to every hypothesis, point − hypothesis target: a table of the objects'
-  // hypothesis targets [O + 1, S, K + 1, 3] (row O, all invalid, for the background) gathered by
-  // each point's object.
+  // The offsets to every hypothesis, point − hypothesis target, written in one pass: zero in the
+  // slots past an object's hypotheses and for the background.
   const int64_t objects = static_cast<int64_t>(t.hypothesis_targets.size());
   SYMFM6D_CHECK(static_cast<int64_t>(t.object_of_point.size()) == total,
                 "ToBatch: ", t.object_of_point.size(), " object indices for ", total, " points");
-  torch::Tensor table = torch::zeros({objects + 1, s, kps + 1, 3});
-  torch::Tensor valid = torch::zeros({objects + 1, s}, torch::kBool);
   for (int64_t o = 0; o < objects; ++o) {
     const int64_t hypotheses = t.HypothesesOf(static_cast<size_t>(o));
     SYMFM6D_CHECK(hypotheses >= 1 && hypotheses <= s, "ToBatch: object ", o, " has ", hypotheses,
                   " hypotheses for ", s, " slots");
-    const Eigen::Matrix3Xf& h = t.hypothesis_targets[static_cast<size_t>(o)];
-    table[o]
-        .narrow(0, 0, hypotheses)
-        .copy_(torch::from_blob(const_cast<float*>(h.data()), {hypotheses, kps + 1, 3}));
-    valid[o].narrow(0, 0, hypotheses).fill_(true);
   }
-  torch::Tensor object =
-      torch::from_blob(const_cast<int32_t*>(t.object_of_point.data()), {total}, torch::kInt32)
-          .to(torch::kInt64);
-  object = torch::where(object < 0, torch::full_like(object, objects), object);
-  const torch::Tensor points = tensor::PointsToTensor(sample.points);  // [N, 3]
-  const torch::Tensor point_valid = valid.index_select(0, object);     // [N, S]
-  const torch::Tensor offsets =
-      torch::where(point_valid.view({total, s, 1, 1}),
-                   points.view({total, 1, 1, 3}) - table.index_select(0, object),
-                   torch::zeros({}, torch::kFloat32));  // [N, S, K + 1, 3]
-  out.sym_kp_offsets = offsets.narrow(2, 0, kps).contiguous().unsqueeze(0);
-  out.sym_ctr_offsets = offsets.select(2, kps).contiguous().unsqueeze(0);
-  out.sym_valid = point_valid.unsqueeze(0);
+  out.sym_kp_offsets = torch::empty({1, total, s, kps, 3});
+  out.sym_ctr_offsets = torch::empty({1, total, s, 3});
+  out.sym_valid = torch::empty({1, total, s}, torch::kBool);
+  float* kp = out.sym_kp_offsets.data_ptr<float>();
+  float* ctr = out.sym_ctr_offsets.data_ptr<float>();
+  bool* valid = out.sym_valid.data_ptr<bool>();
+  for (int64_t i = 0; i < total; ++i) {
+    const int32_t o = t.object_of_point[static_cast<size_t>(i)];
+    SYMFM6D_CHECK(o < objects, "ToBatch: point ", i, " belongs to object ", o, " of ", objects);
+    const int64_t hypotheses = o < 0 ? 0 : t.HypothesesOf(static_cast<size_t>(o));
+    const float* point = sample.points.col(i).data();
+    for (int64_t h = 0; h < s; ++h, kp += 3 * kps, ctr += 3) {
+      valid[i * s + h] = h < hypotheses;
+      if (h >= hypotheses) {
+        std::fill_n(kp, 3 * kps, 0.f);
+        std::fill_n(ctr, 3, 0.f);
+        continue;
+      }
+      const float* target = t.hypothesis_targets[static_cast<size_t>(o)].col(h * (kps + 1)).data();
+      for (int64_t k = 0; k <= kps; ++k) {
+        float* offset = k < kps ? kp + 3 * k : ctr;
+        for (int c = 0; c < 3; ++c) offset[c] = point[c] - target[3 * k + c];
+      }
+    }
+  }
   return batch;
 }
 
