@@ -185,12 +185,14 @@ void RunGenerate(const CommonFlags& common, const GenerateFlags& flags, const CL
   std::exception_ptr error;
   std::atomic<bool> failed{false};
   double generate_s = 0, write_s = 0;
+  render::SceneTiming stage_s;  // Summed over scenes and threads.
   std::mutex time_mutex;
   core::ProgressBar bar(static_cast<int64_t>(std::max<size_t>(todo.size(), 1)), "generate",
                         "scene");
   core::Timer timer;
   auto worker = [&] {
     double my_generate = 0, my_write = 0, my_lost = 0;
+    render::SceneTiming my_stages;
     while (!failed) {
       const size_t k = next++;
       if (k >= todo.size()) break;
@@ -200,6 +202,9 @@ void RunGenerate(const CommonFlags& common, const GenerateFlags& flags, const CL
         const render::SyntheticScene scene = render::GenerateScene(
             catalogue, assets, options, core::DeriveSeed(common.seed, scene_id));
         my_generate += step.ElapsedSeconds();
+        my_stages.placement_s += scene.timing.placement_s;
+        my_stages.render_s += scene.timing.render_s;
+        my_stages.annotate_s += scene.timing.annotate_s;
         step.Restart();
         double lost = 0;
         if (format == io::DatasetFormat::kBop) {
@@ -224,6 +229,9 @@ void RunGenerate(const CommonFlags& common, const GenerateFlags& flags, const CL
     std::lock_guard<std::mutex> lock(time_mutex);
     generate_s += my_generate;
     write_s += my_write;
+    stage_s.placement_s += my_stages.placement_s;
+    stage_s.render_s += my_stages.render_s;
+    stage_s.annotate_s += my_stages.annotate_s;
     lost_depth_sum += my_lost;
   };
   std::vector<std::thread> pool;
@@ -265,6 +273,17 @@ void RunGenerate(const CommonFlags& common, const GenerateFlags& flags, const CL
                 views_done > 0 ? 1000 * write_s / views_done : 0.0);
   SYMFM6D_LOG_INFO("{}", line);
   std::printf("%s\n", line);
+  if (!todo.empty() && views_done > 0) {
+    std::snprintf(line, sizeof(line),
+                  "timing: placement (%s) %.1f ms/scene, render %.1f ms/view, annotate %.1f "
+                  "ms/view, write %.1f ms/view (summed over threads)",
+                  render::PlacementMethodName(options.placement.method),
+                  1000 * stage_s.placement_s / static_cast<double>(todo.size()),
+                  1000 * stage_s.render_s / views_done, 1000 * stage_s.annotate_s / views_done,
+                  1000 * write_s / views_done);
+    SYMFM6D_LOG_INFO("{}", line);
+    std::printf("%s\n", line);
+  }
   const nlohmann::json info = {{"scenes", flags.scenes},
                                {"first_scene", flags.first_scene},
                                {"format", io::DatasetFormatName(format)},

@@ -18,16 +18,31 @@ table:
   thickness: 0.04
   texture_tile_m: 0.4     # texture repeat
 
-placement:                # simple placer: stable bbox face, random yaw and xy, no overlap
-  objects_min: 8
+placement:
+  method: physics         # physics: Bullet drop in clutter (stacking, leaning, occlusions);
+                          # simple: stable bbox face, random yaw and xy, no overlap (microseconds)
+  objects_min: 8          # physics: fewer left on the table -> the scene is retried
   objects_max: 16
-  area_x: 0.6             # placement area on the table, centred
+  area_x: 0.6             # placement area on the table, centred (physics: the temporary walls)
   area_y: 0.6
-  gap_m: 0.004            # minimal gap between footprints
-  upright_probability: 0.6  # else one of the six bbox faces, weight footprint area / height
+  gap_m: 0.004            # simple: minimal gap between footprints
+  upright_probability: 0.6  # simple: else one of the six bbox faces, weight footprint area / height
   distinct: true          # each object at most once while the catalogue suffices
-  attempts_per_object: 200
-  scene_attempts: 8       # whole-scene retries before "impossible placement"
+  attempts_per_object: 200  # simple: draws per object
+  scene_attempts: 8       # whole-scene retries (new sub-seed) before "impossible placement"
+  physics:                # method physics (Bullet, single-threaded per scene, deterministic)
+    rate_hz: 240          # simulation steps per second
+    walls_s: 1.0          # at most this long with temporary walls around the area ...
+    release_s: 1.5        # ... then at most this long without them; not at rest by then: retry
+    settle_linear_mps: 0.02   # at rest: every object moved slower than this on average over 0.1 s
+    settle_angular_rps: 0.2   # and turned slower than this
+    friction: 0.6
+    rolling_friction: 0.01    # stops cans rolling forever
+    restitution: 0.1
+    linear_damping: 0.1
+    angular_damping: 0.4
+    drop_gap_m: 0.01      # vertical gap between the bounding spheres of objects dropped above each other
+    hull_margin_m: 0.001  # Bullet's collision margin of convex-hull shapes
 
 rig:
   type: fixcam            # fixcam | wigglecam | symmovcam
@@ -53,3 +68,6 @@ light:                    # one point light per scene
   min_height_m: 0.8
   max_height_m: 1.8
   radius_m: 0.8           # xy within this radius of the table centre
+  shadows: true           # objects cast shadows on the table and each other (a shadow map per scene)
+  shadow_map_size: 512    # shadow map texels per side (aimed at the objects: ~1-2 mm a texel)
+  shadow_bias_m: 0.003    # depth tolerance of the shadow test

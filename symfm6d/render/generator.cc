@@ -3,6 +3,7 @@
 #include "symfm6d/core/check.h"
 #include "symfm6d/core/random.h"
 #include "symfm6d/core/text.h"
+#include "symfm6d/core/timer.h"
 
 #include <opencv2/imgproc.hpp>
 #include <yaml-cpp/yaml.h>
@@ -198,7 +199,29 @@ void ParseSceneConfig(const std::string& yaml_text,
                                                     {"size_y", Set(table.size_y)},
                                                     {"thickness", Set(table.thickness)},
                                                     {"texture_tile_m", Set(table.texture_tile_m)}};
+  PhysicsOptions& physics = placement.physics;
+  const std::map<std::string, Setter> physics_keys = {
+      {"rate_hz", Set(physics.rate_hz)},
+      {"walls_s", Set(physics.walls_s)},
+      {"release_s", Set(physics.release_s)},
+      {"settle_linear_mps", Set(physics.settle_linear_mps)},
+      {"settle_angular_rps", Set(physics.settle_angular_rps)},
+      {"friction", Set(physics.friction)},
+      {"rolling_friction", Set(physics.rolling_friction)},
+      {"restitution", Set(physics.restitution)},
+      {"linear_damping", Set(physics.linear_damping)},
+      {"angular_damping", Set(physics.angular_damping)},
+      {"drop_gap_m", Set(physics.drop_gap_m)},
+      {"hull_margin_m", Set(physics.hull_margin_m)}};
+  auto section = [&](const std::string& name, const std::map<std::string, Setter>& keys) {
+    return [&what, name, &keys](const YAML::Node& value) { ApplyMap(value, what, name, keys); };
+  };
   const std::map<std::string, Setter> placement_keys = {
+      {"method",
+       [&placement](const YAML::Node& value) {
+         placement.method = ParsePlacementMethod(value.as<std::string>(), "method");
+       }},
+      {"physics", section("placement.physics", physics_keys)},
       {"objects_min", Set(placement.objects_min)},
       {"objects_max", Set(placement.objects_max)},
       {"area_x", Set(placement.area_x)},
@@ -231,10 +254,10 @@ void ParseSceneConfig(const std::string& yaml_text,
   const std::map<std::string, Setter> light_keys = {
       {"min_height_m", Set(options.light_min_height_m)},
       {"max_height_m", Set(options.light_max_height_m)},
-      {"radius_m", Set(options.light_radius_m)}};
-  auto section = [&](const std::string& name, const std::map<std::string, Setter>& keys) {
-    return [&what, name, &keys](const YAML::Node& value) { ApplyMap(value, what, name, keys); };
-  };
+      {"radius_m", Set(options.light_radius_m)},
+      {"shadows", Set(options.shadows)},
+      {"shadow_map_size", Set(options.shadow_map_size)},
+      {"shadow_bias_m", Set(options.shadow_bias_m)}};
   const std::map<std::string, Setter> top = {{"width", Set(options.width)},
                                              {"height", Set(options.height)},
                                              {"fx", Set(options.fx)},
@@ -304,6 +327,9 @@ void SceneOptions::Check() const {
   SYMFM6D_CHECK(light_min_height_m > 0 && light_max_height_m >= light_min_height_m,
                 "light_min_height_m/light_max_height_m must satisfy 0 < min <= max");
   SYMFM6D_CHECK(light_radius_m >= 0, "light_radius_m must be >= 0");
+  SYMFM6D_CHECK(shadow_map_size >= 16 && shadow_map_size <= 8192,
+                "light.shadow_map_size must be in [16, 8192], got ", shadow_map_size);
+  SYMFM6D_CHECK(shadow_bias_m >= 0, "light.shadow_bias_m must be >= 0, got ", shadow_bias_m);
 }
 
 SceneAssets MakeSceneAssets(const SceneOptions& options, uint64_t seed) {
@@ -359,8 +385,10 @@ SyntheticScene GenerateScene(const std::vector<CatalogueObject>& catalogue,
                 "GenerateScene: no scene assets (call MakeSceneAssets)");
   const geometry::PinholeCamera camera = options.Camera();
   SyntheticScene scene;
+  core::Timer timer;
   scene.objects =
       PlaceObjects(catalogue, options.placement, options.table, core::DeriveSeed(seed, 1));
+  scene.timing.placement_s = timer.ElapsedSeconds();
 
   core::Rng rng(core::DeriveSeed(seed, 2));
   std::uniform_real_distribution<double> unit(0.0, 1.0);
@@ -389,6 +417,16 @@ SyntheticScene GenerateScene(const std::vector<CatalogueObject>& catalogue,
     instances.push_back(
         {&catalogue.at(object.catalogue_index).render, object.world_from_obj, static_cast<int>(k)});
   }
+  // The objects shadow the table and each other (the table, below them all, shadows nothing).
+  timer.Restart();
+  ShadowMap shadow;
+  if (options.shadows) {
+    const std::vector<RenderInstance> occluders(instances.begin() + 1, instances.end());
+    shadow =
+        RenderShadowMap(occluders, scene.light, options.shadow_map_size, options.shadow_bias_m);
+    render_options.shadow = &shadow;
+  }
+  scene.timing.render_s += timer.ElapsedSeconds();
 
   int view_index = 0;
   for (int set = 0; set < options.view_sets; ++set) {
@@ -397,8 +435,11 @@ SyntheticScene GenerateScene(const std::vector<CatalogueObject>& catalogue,
       view.camera = camera;
       view.cam_from_world = rig_camera.cam_from_world;
       view.annotated_cam_from_world = rig_camera.annotated_cam_from_world;
+      timer.Restart();
       RenderResult images =
           Render(camera, view.cam_from_world, instances, scene.light, render_options);
+      scene.timing.render_s += timer.ElapsedSeconds();
+      timer.Restart();
       view.rgb = std::move(images.rgb);
       view.depth = std::move(images.depth);
       view.instance = std::move(images.instance);
@@ -411,6 +452,7 @@ SyntheticScene GenerateScene(const std::vector<CatalogueObject>& catalogue,
                                               catalogue[object.catalogue_index].render, view.depth,
                                               options, object.obj_id));
       }
+      scene.timing.annotate_s += timer.ElapsedSeconds();
       scene.views.push_back(std::move(view));
       ++view_index;
     }

@@ -62,6 +62,11 @@ struct SceneOptions {
   double light_min_height_m = 0.8;
   double light_max_height_m = 1.8;
   double light_radius_m = 0.8;  ///< Light xy drawn within this radius of the table centre.
+  /// Key `light.shadows`: objects cast shadows (a shadow map from the light, one per scene) on
+  /// the table and on each other; ambient light stays.
+  bool shadows = true;
+  int shadow_map_size = 512;     ///< Key `light.shadow_map_size`: texels per side.
+  double shadow_bias_m = 0.003;  ///< Key `light.shadow_bias_m`: depth tolerance, metres.
   /// Throws core::Error naming the key of a value out of range.
   void Check() const;
 };
@@ -101,10 +106,18 @@ struct SceneView {
   std::vector<ObjectView> objects;  ///< Same order as SyntheticScene::objects.
 };
 
+/// Where GenerateScene spent its time (wall clock, seconds).
+struct SceneTiming {
+  double placement_s = 0;  ///< PlaceObjects (the physics simulation, retries included).
+  double render_s = 0;     ///< The shadow map and the views' RGB-D renders.
+  double annotate_s = 0;   ///< Silhouettes, masks and pixel counts of every object in every view.
+};
+
 struct SyntheticScene {
   std::vector<PlacedObject> objects;
   Light light;
   std::vector<SceneView> views;
+  SceneTiming timing;
 };
 
 /// Generates one scene. Deterministic for a given seed (use core::DeriveSeed(seed, scene_index)).

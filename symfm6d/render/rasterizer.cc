@@ -60,17 +60,21 @@ struct ScreenVertex {
 
 bool EdgeOwnsTies(int64_t dx, int64_t dy) { return dy > 0 || (dy == 0 && dx < 0); }
 
+// Which faces a rasterization skips.
+enum class Cull { kNone, kBack, kFront };
+
 void RasterTriangle(ScreenVertex v0,
                     ScreenVertex v1,
                     ScreenVertex v2,
-                    bool cull,
+                    Cull cull,
                     int instance_index,
                     int face_index,
                     const Canvas& canvas) {
   int64_t area = (v1.x - v0.x) * (v2.y - v0.y) - (v2.x - v0.x) * (v1.y - v0.y);
   if (area == 0) return;
   // Front faces (outward normal towards the camera) have negative area in y-down pixels.
-  if (area > 0 && cull) return;
+  if (area > 0 && cull == Cull::kBack) return;
+  if (area < 0 && cull == Cull::kFront) return;
   if (area < 0) {
     std::swap(v1, v2);
     area = -area;
@@ -143,7 +147,7 @@ void DrawFace(const Eigen::Matrix3Xd& cam_vertices,
               int face_index,
               const geometry::PinholeCamera& camera,
               double near,
-              bool cull,
+              Cull cull,
               int instance_index,
               const Canvas& canvas) {
   ClipVertex in[3];
@@ -261,7 +265,7 @@ RenderResult Render(const geometry::PinholeCamera& camera,
     SYMFM6D_CHECK(inst.mesh != nullptr, "Render: instance ", i, " has no mesh");
     const geometry::Rigid3d cam_from_obj = cam_from_world * inst.world_from_obj;
     cam_vertices[i] = ToCamera(cam_from_obj, *inst.mesh);
-    const bool cull = !inst.mesh->double_sided;
+    const Cull cull = inst.mesh->double_sided ? Cull::kNone : Cull::kBack;
     for (int f = 0; f < inst.mesh->faces.cols(); ++f) {
       DrawFace(cam_vertices[i], inst.mesh->faces, f, camera, options.near_m, cull,
                static_cast<int>(i), canvas);
@@ -305,6 +309,17 @@ RenderResult Render(const geometry::PinholeCamera& camera,
     cam_normals[i] = rotation * instances[i].mesh->normals;
   }
   const Eigen::Vector3f light_colour = light.colour.cast<float>();
+  // Camera frame → the shadow map's light frame.
+  Eigen::Matrix3f light_from_cam_r = Eigen::Matrix3f::Identity();
+  Eigen::Vector3f light_from_cam_t = Eigen::Vector3f::Zero();
+  if (options.shadow != nullptr) {
+    SYMFM6D_CHECK(options.shadow->depth.type() == CV_32FC1 && !options.shadow->depth.empty(),
+                  "Render: the shadow map has no CV_32FC1 depth");
+    const geometry::Rigid3d light_from_cam =
+        options.shadow->light_from_world * cam_from_world.Inverse();
+    light_from_cam_r = light_from_cam.rotation().cast<float>();
+    light_from_cam_t = light_from_cam.translation().cast<float>();
+  }
   std::vector<float> specular_cutoff(instances.size(), 2.0f);
   for (size_t i = 0; i < instances.size(); ++i) {
     const float ks = static_cast<float>(light.specular) * instances[i].mesh->specular;
@@ -337,13 +352,18 @@ RenderResult Render(const geometry::PinholeCamera& camera,
         albedo = SampleRgb(mesh.texture_rgb, uv.x(), uv.y());
       }
       const Eigen::Vector3f to_light = (light_cam.cast<float>() - p).normalized();
-      const float diffuse = std::max(0.0f, normal.dot(to_light));
+      float diffuse = std::max(0.0f, normal.dot(to_light));
+      float lit = 1.0f;
+      if (options.shadow != nullptr && diffuse > 0) {
+        lit = 1.0f - options.shadow->Shadowed(light_from_cam_r * p + light_from_cam_t);
+        diffuse *= lit;
+      }
       // Specular only where it reaches half a grey level: n·h above (0.5 / (255·ks))^(1/shininess).
       const float ks = static_cast<float>(light.specular) * mesh.specular;
       float specular = 0.0f;
       if (diffuse > 0 && ks > 0) {
         const float n_dot_h = normal.dot((to_light + view).normalized());
-        if (n_dot_h > specular_cutoff[i]) specular = std::pow(n_dot_h, mesh.shininess);
+        if (n_dot_h > specular_cutoff[i]) specular = lit * std::pow(n_dot_h, mesh.shininess);
       }
       const float shade = static_cast<float>(light.ambient + light.diffuse * diffuse);
       const float highlight = ks * specular * 255.0f;
@@ -353,6 +373,85 @@ RenderResult Render(const geometry::PinholeCamera& camera,
     }
   }
   return result;
+}
+
+float ShadowMap::Shadowed(const Eigen::Vector3f& q) const {
+  if (!(q.z() > 0)) return 0.0f;
+  const float x = static_cast<float>(camera.fx) * q.x() / q.z() + static_cast<float>(camera.cx);
+  const float y = static_cast<float>(camera.fy) * q.y() / q.z() + static_cast<float>(camera.cy);
+  if (!(x >= 0 && y >= 0 && x <= depth.cols - 1 && y <= depth.rows - 1)) return 0.0f;
+  const int x0 = static_cast<int>(x), y0 = static_cast<int>(y);
+  const int x1 = std::min(x0 + 1, depth.cols - 1), y1 = std::min(y0 + 1, depth.rows - 1);
+  const float limit = q.z() - static_cast<float>(bias_m);
+  const float* r0 = depth.ptr<float>(y0);
+  const float* r1 = depth.ptr<float>(y1);
+  const int hits = (r0[x0] < limit) + (r0[x1] < limit) + (r1[x0] < limit) + (r1[x1] < limit);
+  return 0.25f * static_cast<float>(hits);
+}
+
+ShadowMap RenderShadowMap(const std::vector<RenderInstance>& occluders,
+                          const Light& light,
+                          int size,
+                          double bias_m) {
+  SYMFM6D_CHECK(size >= 2 && size <= 16384, "RenderShadowMap: size must be in [2, 16384], got ",
+                size);
+  SYMFM6D_CHECK(bias_m >= 0, "RenderShadowMap: bias_m must be >= 0, got ", bias_m);
+  ShadowMap map;
+  map.bias_m = bias_m;
+  map.depth = cv::Mat(size, size, CV_32FC1, cv::Scalar(std::numeric_limits<float>::infinity()));
+  // The occluders' bounding box in the world.
+  Eigen::Vector3d lo = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity());
+  Eigen::Vector3d hi = -lo;
+  for (size_t i = 0; i < occluders.size(); ++i) {
+    SYMFM6D_CHECK(occluders[i].mesh != nullptr, "RenderShadowMap: occluder ", i, " has no mesh");
+    if (occluders[i].mesh->vertices.cols() == 0) continue;
+    const Eigen::Matrix3Xd world =
+        occluders[i].world_from_obj * Eigen::Matrix3Xd(occluders[i].mesh->vertices.cast<double>());
+    lo = lo.cwiseMin(world.rowwise().minCoeff());
+    hi = hi.cwiseMax(world.rowwise().maxCoeff());
+  }
+  const Eigen::Vector3d& eye = light.position_in_world;
+  Eigen::Vector3d forward = lo.x() <= hi.x() ? Eigen::Vector3d(0.5 * (lo + hi) - eye)
+                                             : Eigen::Vector3d(-Eigen::Vector3d::UnitZ());
+  if (forward.norm() < 1e-9) forward = -Eigen::Vector3d::UnitZ();
+  forward.normalize();
+  const Eigen::Vector3d up =
+      std::abs(forward.x()) < 0.9 ? Eigen::Vector3d::UnitX() : Eigen::Vector3d::UnitY();
+  const Eigen::Vector3d x_axis = up.cross(forward).normalized();
+  const Eigen::Vector3d y_axis = forward.cross(x_axis);
+  Eigen::Matrix3d light_from_world;
+  light_from_world.row(0) = x_axis.transpose();
+  light_from_world.row(1) = y_axis.transpose();
+  light_from_world.row(2) = forward.transpose();
+  map.light_from_world = geometry::Rigid3d::Unchecked(light_from_world, -light_from_world * eye);
+  // The widest tangent of the box's corners; corners behind (or at) the light: the cap.
+  constexpr double kMaxTan = 4.0;
+  double widest = 1e-3;
+  if (lo.x() <= hi.x()) {
+    for (int corner = 0; corner < 8; ++corner) {
+      const Eigen::Vector3d p((corner & 1) ? hi.x() : lo.x(), (corner & 2) ? hi.y() : lo.y(),
+                              (corner & 4) ? hi.z() : lo.z());
+      const Eigen::Vector3d q = map.light_from_world * p;
+      if (q.z() <= 1e-3) {
+        widest = kMaxTan;
+        break;
+      }
+      widest = std::max({widest, std::abs(q.x() / q.z()), std::abs(q.y() / q.z())});
+    }
+  }
+  widest = std::min(widest * 1.02, kMaxTan);
+  const double half = 0.5 * (size - 1);
+  map.camera = geometry::PinholeCamera{half / widest, half / widest, half, half, size, size};
+  const Canvas canvas{0, 0, size, size, map.depth.ptr<float>(0)};
+  for (const RenderInstance& occluder : occluders) {
+    const Eigen::Matrix3Xd cam_vertices =
+        ToCamera(map.light_from_world * occluder.world_from_obj, *occluder.mesh);
+    for (int f = 0; f < occluder.mesh->faces.cols(); ++f) {
+      DrawFace(cam_vertices, occluder.mesh->faces, f, map.camera, 1e-3,
+               occluder.mesh->double_sided ? Cull::kNone : Cull::kFront, -1, canvas);
+    }
+  }
+  return map;
 }
 
 Silhouette RenderSilhouette(const geometry::PinholeCamera& camera,
@@ -398,7 +497,8 @@ Silhouette RenderSilhouette(const geometry::PinholeCamera& camera,
   z.assign(static_cast<size_t>(w) * h, std::numeric_limits<float>::infinity());
   const Canvas canvas{x0, y0, w, h, z.data()};
   for (int f = 0; f < mesh.faces.cols(); ++f) {
-    DrawFace(cam_vertices, mesh.faces, f, camera, near_m, !mesh.double_sided, -1, canvas);
+    DrawFace(cam_vertices, mesh.faces, f, camera, near_m,
+             mesh.double_sided ? Cull::kNone : Cull::kBack, -1, canvas);
   }
   out.rect = cv::Rect(x0, y0, w, h);
   out.depth.create(h, w, CV_32FC1);

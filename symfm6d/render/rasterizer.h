@@ -19,6 +19,11 @@
 //  - Shading: albedo (texture through the mesh's UVs, bilinear, or a constant colour) times
 //    (ambient + diffuse·max(0, n·l)) plus Blinn–Phong specular, with one point light; normals are
 //    interpolated vertex normals turned towards the viewer.
+//  - Shadows (optional, RenderOptions::shadow): a shadow map of the light holds the depth of the
+//    occluders' back faces seen from the light (front faces culled, so lit surfaces do not shadow
+//    themselves); a shaded point further from the light than the map (by more than the bias) loses
+//    its diffuse and specular light, ambient stays. The four nearest texels are tested and
+//    averaged (percentage-closer filtering), which softens the shadow edge by a texel.
 #pragma once
 
 #include "symfm6d/geometry/camera.h"
@@ -69,6 +74,25 @@ struct Light {
   double specular = 1.0;  ///< Scales each mesh's own specular weight.
 };
 
+/// The shadow map of a point light: a square pinhole image at the light, aimed at the occluders.
+struct ShadowMap {
+  geometry::PinholeCamera camera;      ///< The light's camera (pixels of `depth`).
+  geometry::Rigid3d light_from_world;  ///< Its pose (OpenCV axes, z towards the occluders).
+  /// CV_32FC1 camera z (metres, light frame) of the nearest back face, +inf where none.
+  cv::Mat depth;
+  double bias_m = 0.003;  ///< A point counts as shadowed when further than depth + bias.
+  /// The shadowed fraction in [0, 1] of a point given in the light's frame (0 outside the map).
+  float Shadowed(const Eigen::Vector3f& point_in_light) const;
+};
+
+/// Renders the shadow map of `light` for `occluders` (their back faces), `size` × `size` texels,
+/// aimed at the occluders' bounding box and just covering it (the frustum is capped at ±76° off
+/// its axis: points outside it are lit). Throws core::Error on a bad size or a null mesh.
+ShadowMap RenderShadowMap(const std::vector<RenderInstance>& occluders,
+                          const Light& light,
+                          int size = 1024,
+                          double bias_m = 0.003);
+
 struct RenderOptions {
   double near_m = 0.01;  ///< Near plane, metres (> 0).
   /// Background RGB (CV_8UC3, RGB order) of the image's size shown where nothing is hit; empty:
@@ -76,6 +100,8 @@ struct RenderOptions {
   cv::Mat background;
   Eigen::Vector3f background_rgb = Eigen::Vector3f(40, 40, 48);  ///< [0, 255].
   bool shade = true;  ///< False: depth and instances only (rgb stays empty).
+  /// Shadows from this map (made for the same light; not owned), or none when null.
+  const ShadowMap* shadow = nullptr;
 };
 
 struct RenderResult {

@@ -11,6 +11,7 @@
 #include <limits>
 #include <numeric>
 #include <random>
+#include <string>
 
 namespace symfm6d::render {
 
@@ -54,6 +55,11 @@ CatalogueObject MakeCatalogueObject(int obj_id,
   object.name = std::move(name);
   object.render = RenderMesh::FromMesh(mesh);
   object.rest_poses = ComputeRestPoses(mesh);
+  try {
+    object.collision = MakeCollisionShape(mesh);
+  } catch (const core::Error& e) {
+    SYMFM6D_THROW("catalogue object '", object.name, "': ", e.what());
+  }
   object.mesh = std::move(mesh);
   object.symmetry = std::move(symmetry);
   return object;
@@ -82,6 +88,16 @@ void TableOptions::Check() const {
   SYMFM6D_CHECK(texture_tile_m > 0, "table texture_tile_m must be positive, got ", texture_tile_m);
 }
 
+PlacementMethod ParsePlacementMethod(const std::string& text, const std::string& key) {
+  if (text == "physics") return PlacementMethod::kPhysics;
+  if (text == "simple") return PlacementMethod::kSimple;
+  SYMFM6D_THROW(key, ": unknown placement method '", text, "' (physics or simple)");
+}
+
+const char* PlacementMethodName(PlacementMethod method) {
+  return method == PlacementMethod::kPhysics ? "physics" : "simple";
+}
+
 void PlacementOptions::Check(const TableOptions& table) const {
   SYMFM6D_CHECK(objects_min >= 1, "objects_min must be >= 1, got ", objects_min);
   SYMFM6D_CHECK(objects_max >= objects_min, "objects_max (", objects_max,
@@ -96,6 +112,7 @@ void PlacementOptions::Check(const TableOptions& table) const {
                 "upright_probability must be in [0, 1], got ", upright_probability);
   SYMFM6D_CHECK(attempts_per_object >= 1, "attempts_per_object must be >= 1");
   SYMFM6D_CHECK(scene_attempts >= 1, "scene_attempts must be >= 1");
+  if (method == PlacementMethod::kPhysics) physics.Check();
 }
 
 bool FootprintsOverlap(const Footprint& a, const Footprint& b) {
@@ -125,14 +142,13 @@ int DrawRestPose(const CatalogueObject& object, double upright_probability, core
   return pick(rng);
 }
 
-// One attempt at a whole scene; returns the objects placed (maybe fewer than wanted).
-std::vector<PlacedObject> TryPlace(const std::vector<CatalogueObject>& catalogue,
-                                   const PlacementOptions& options,
-                                   int wanted,
-                                   core::Rng& rng) {
+// The order in which catalogue objects are offered: a shuffled permutation, repeated when more
+// objects than catalogue entries are wanted (or `distinct` is off).
+std::vector<int> OfferOrder(const std::vector<CatalogueObject>& catalogue,
+                            const PlacementOptions& options,
+                            int wanted,
+                            core::Rng& rng) {
   std::uniform_real_distribution<double> unit(0.0, 1.0);
-  // The order in which catalogue objects are offered: a shuffled permutation, repeated when more
-  // objects than catalogue entries are wanted (or `distinct` is off).
   std::vector<int> order;
   while (static_cast<int>(order.size()) < wanted + static_cast<int>(catalogue.size())) {
     std::vector<int> permutation(catalogue.size());
@@ -144,6 +160,16 @@ std::vector<PlacedObject> TryPlace(const std::vector<CatalogueObject>& catalogue
     }
     order.insert(order.end(), permutation.begin(), permutation.end());
   }
+  return order;
+}
+
+// One attempt at a whole scene; returns the objects placed (maybe fewer than wanted).
+std::vector<PlacedObject> TryPlace(const std::vector<CatalogueObject>& catalogue,
+                                   const PlacementOptions& options,
+                                   int wanted,
+                                   core::Rng& rng) {
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  const std::vector<int> order = OfferOrder(catalogue, options, wanted, rng);
   std::vector<PlacedObject> placed;
   const double half_gap = options.gap_m / 2;
   for (size_t next = 0; next < order.size() && static_cast<int>(placed.size()) < wanted; ++next) {
@@ -197,6 +223,115 @@ std::vector<PlacedObject> TryPlace(const std::vector<CatalogueObject>& catalogue
   return placed;
 }
 
+// A rotation drawn uniformly (Shoemake's method).
+Eigen::Matrix3d RandomRotation(core::Rng& rng) {
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  const double u1 = unit(rng), u2 = 2 * M_PI * unit(rng), u3 = 2 * M_PI * unit(rng);
+  const double a = std::sqrt(1 - u1), b = std::sqrt(u1);
+  return Eigen::Quaterniond(b * std::cos(u3), a * std::sin(u2), a * std::cos(u2), b * std::sin(u3))
+      .normalized()
+      .toRotationMatrix();
+}
+
+struct DropAttempt {
+  std::vector<PlacedObject> placed;  // The objects left on the table.
+  int dropped = 0;                   // Objects dropped.
+  bool settled = false;
+  int steps = 0;
+};
+
+// One physics attempt: `wanted` objects at random orientations over the area, each dropped from
+// just above the bounding spheres of those below it, then simulated.
+DropAttempt TryDrop(const std::vector<CatalogueObject>& catalogue,
+                    const PlacementOptions& options,
+                    const TableOptions& table,
+                    int wanted,
+                    core::Rng& rng) {
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  const std::vector<int> order = OfferOrder(catalogue, options, wanted, rng);
+  std::vector<DropBody> bodies;
+  std::vector<int> indices;
+  for (int k = 0; k < wanted; ++k) {
+    const int index = order[k];
+    const CollisionShape& shape = catalogue[index].collision;
+    const double r = shape.radius;
+    const Eigen::Vector2d room = (Eigen::Vector2d(options.area_x, options.area_y) / 2).array() - r;
+    const Eigen::Vector2d xy((2 * unit(rng) - 1) * std::max(0.0, room.x()),
+                             (2 * unit(rng) - 1) * std::max(0.0, room.y()));
+    const Eigen::Matrix3d rotation = RandomRotation(rng);
+    double z = r + options.physics.drop_gap_m;
+    for (size_t j = 0; j < bodies.size(); ++j) {
+      const double reach = r + bodies[j].shape->radius + options.physics.drop_gap_m;
+      const Eigen::Vector3d& other = bodies[j].world_from_obj.translation();
+      const double planar = (other.head<2>() - xy).norm();
+      if (planar < reach) z = std::max(z, other.z() + std::sqrt(reach * reach - planar * planar));
+    }
+    bodies.push_back(
+        {&shape, geometry::Rigid3d::Unchecked(rotation, Eigen::Vector3d(xy.x(), xy.y(), z))});
+    indices.push_back(index);
+  }
+  DropArena arena;
+  arena.table_x = table.size_x;
+  arena.table_y = table.size_y;
+  arena.table_thickness = table.thickness;
+  arena.walls_x = options.area_x;
+  arena.walls_y = options.area_y;
+  const DropResult result = SimulateDrop(bodies, arena, options.physics);
+  DropAttempt attempt;
+  attempt.dropped = wanted;
+  attempt.settled = result.settled;
+  attempt.steps = result.steps;
+  for (int k = 0; k < wanted; ++k) {
+    if (!result.on_table[k]) continue;
+    const CatalogueObject& object = catalogue[indices[k]];
+    PlacedObject placed;
+    placed.catalogue_index = indices[k];
+    placed.obj_id = object.obj_id;
+    placed.rest_pose = -1;
+    placed.world_from_obj = result.world_from_obj[k];
+    const Eigen::Matrix3Xd world = placed.world_from_obj * object.mesh.vertices;
+    const Eigen::Vector2d lo = world.topRows<2>().rowwise().minCoeff();
+    const Eigen::Vector2d hi = world.topRows<2>().rowwise().maxCoeff();
+    placed.footprint = Footprint{0.5 * (lo + hi), 0.5 * (hi - lo), 0.0};
+    attempt.placed.push_back(placed);
+  }
+  return attempt;
+}
+
+std::vector<PlacedObject> PlaceWithPhysics(const std::vector<CatalogueObject>& catalogue,
+                                           const PlacementOptions& options,
+                                           const TableOptions& table,
+                                           int wanted,
+                                           uint64_t seed) {
+  DropAttempt last;
+  for (int attempt = 0; attempt < options.scene_attempts; ++attempt) {
+    core::Rng rng(core::DeriveSeed(seed, 1 + attempt));
+    last = TryDrop(catalogue, options, table, wanted, rng);
+    const int kept = static_cast<int>(last.placed.size());
+    if (last.settled && kept >= options.objects_min) {
+      SYMFM6D_LOG_DEBUG("physics placement: {} of {} objects on the table (attempt {}, {} steps)",
+                        kept, wanted, attempt + 1, last.steps);
+      return std::move(last.placed);
+    }
+    SYMFM6D_LOG_WARNING(
+        "physics placement attempt {} of {}: {}; retrying with another seed", attempt + 1,
+        options.scene_attempts,
+        !last.settled ? std::string("the objects did not come to rest within "
+                                    "placement.physics.release_s")
+                      : std::to_string(kept) + " of " + std::to_string(wanted) +
+                            " objects stayed on the table, fewer than placement.objects_min = " +
+                            std::to_string(options.objects_min));
+  }
+  SYMFM6D_THROW("impossible placement: physics failed in all placement.scene_attempts = ",
+                options.scene_attempts, " attempts; the last left ", last.placed.size(), " of ",
+                last.dropped,
+                " objects on the table (placement.objects_min = ", options.objects_min, ") and ",
+                last.settled ? "came to rest" : "did not come to rest",
+                "; lower placement.objects_min/objects_max, enlarge table.size_x/size_y, shrink "
+                "placement.area_x/area_y, or raise placement.scene_attempts or "
+                "placement.physics.release_s");
+}
+
 }  // namespace
 
 std::vector<PlacedObject> PlaceObjects(const std::vector<CatalogueObject>& catalogue,
@@ -206,6 +341,12 @@ std::vector<PlacedObject> PlaceObjects(const std::vector<CatalogueObject>& catal
   table.Check();
   options.Check(table);
   SYMFM6D_CHECK(!catalogue.empty(), "PlaceObjects: the object catalogue is empty");
+  if (options.method == PlacementMethod::kPhysics) {
+    core::Rng count_rng(core::DeriveSeed(seed, 0));
+    const int wanted =
+        std::uniform_int_distribution<int>(options.objects_min, options.objects_max)(count_rng);
+    return PlaceWithPhysics(catalogue, options, table, wanted, seed);
+  }
   // Up front: the objects_min smallest footprints (each object's smallest rest footprint) must fit
   // in the area at all.
   std::vector<double> smallest;

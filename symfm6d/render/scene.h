@@ -3,17 +3,25 @@
 // World frame: metres, z up; the table top is the plane z = 0, centred at the origin, its edges
 // parallel to x and y. Objects rest on it (their lowest vertex at z = 0).
 //
-// Placement (the simple, robust placer; no physics): each object gets a stable resting face of its
-// bounding box (bottom-up with probability `upright_probability`, otherwise one of the six faces,
-// drawn with weight footprint area / height), a random yaw and a random position inside the
-// placement area; an object whose footprint (the oriented rectangle of its resting vertices,
-// grown by `gap_m`) overlaps one already placed is redrawn. No stacking or leaning.
+// Placement, two methods (PlacementOptions::method):
+//  - physics (the default): the objects are dropped at random orientations and staggered heights
+//    into the placement area and simulated with Bullet (physics.h) at 240 Hz until they rest
+//    inside temporary walls around the area, then again without the walls; objects that left the
+//    table are dropped. Clutter with stacking, leaning and strong occlusions. A scene with fewer
+//    than objects_min objects left, or one that does not come to rest, is retried with a new
+//    sub-seed (scene_attempts times).
+//  - simple (no physics, microseconds): each object gets a stable resting face of its bounding box
+//    (bottom-up with probability `upright_probability`, otherwise one of the six faces, drawn with
+//    weight footprint area / height), a random yaw and a random position inside the placement
+//    area; an object whose footprint (the oriented rectangle of its resting vertices, grown by
+//    `gap_m`) overlaps one already placed is redrawn. No stacking or leaning.
 #pragma once
 
 #include "symfm6d/geometry/rigid3.h"
 #include "symfm6d/geometry/symmetry.h"
 #include "symfm6d/mesh/builtin_objects.h"
 #include "symfm6d/mesh/mesh.h"
+#include "symfm6d/render/physics.h"
 #include "symfm6d/render/rasterizer.h"
 
 #include <Eigen/Core>
@@ -46,6 +54,7 @@ struct CatalogueObject {
   geometry::ObjectSymmetry symmetry;
   RenderMesh render;
   std::vector<RestPose> rest_poses;
+  CollisionShape collision;  ///< For physics placement.
 };
 
 /// Prepares a catalogue entry (checks the mesh, naming `name`).
@@ -68,16 +77,24 @@ struct TableOptions {
   void Check() const;
 };
 
+enum class PlacementMethod { kPhysics, kSimple };
+/// "physics" or "simple"; throws core::Error naming `key` otherwise.
+PlacementMethod ParsePlacementMethod(const std::string& text, const std::string& key);
+const char* PlacementMethodName(PlacementMethod method);
+
 struct PlacementOptions {
-  int objects_min = 8;   ///< Key `objects_min`.
-  int objects_max = 16;  ///< Key `objects_max`.
-  double area_x = 0.6;   ///< Placement area (centred on the table), key `area_x`, metres.
-  double area_y = 0.6;   ///< Key `area_y`.
-  double gap_m = 0.004;  ///< Minimal gap between footprints, metres.
-  double upright_probability = 0.6;
+  PlacementMethod method = PlacementMethod::kPhysics;  ///< Key `method`.
+  PhysicsOptions physics;                              ///< Section `physics` (method physics only).
+  int objects_min = 8;                                 ///< Key `objects_min`.
+  int objects_max = 16;                                ///< Key `objects_max`.
+  /// Placement area (centred on the table), key `area_x`, metres; physics: the temporary walls.
+  double area_x = 0.6;
+  double area_y = 0.6;               ///< Key `area_y`.
+  double gap_m = 0.004;              ///< Simple: minimal gap between footprints, metres.
+  double upright_probability = 0.6;  ///< Simple.
   bool distinct = true;  ///< Each catalogue object at most once while the catalogue suffices.
-  int attempts_per_object = 200;
-  int scene_attempts = 8;  ///< Whole-scene retries (new sub-seed) before giving up.
+  int attempts_per_object = 200;  ///< Simple.
+  int scene_attempts = 8;         ///< Whole-scene retries (new sub-seed) before giving up.
   /// Throws core::Error naming the key when a value is out of range.
   void Check(const TableOptions& table) const;
 };
@@ -95,14 +112,19 @@ bool FootprintsOverlap(const Footprint& a, const Footprint& b);
 struct PlacedObject {
   int catalogue_index = 0;
   int obj_id = 0;
-  int rest_pose = 0;                 ///< Index into CatalogueObject::rest_poses.
-  geometry::Rigid3d world_from_obj;  ///< Resting on z = 0.
-  Footprint footprint;               ///< Without the gap.
+  int rest_pose = 0;  ///< Index into CatalogueObject::rest_poses; −1 when placed by physics.
+  geometry::Rigid3d world_from_obj;  ///< Simple: resting on z = 0; physics: as it came to rest.
+  /// Simple: the resting footprint without the gap; physics: the axis-aligned xy bounds of the
+  /// posed vertices (yaw 0).
+  Footprint footprint;
 };
 
-/// Places between objects_min and objects_max objects (the count is drawn uniformly). Throws
+/// Places between objects_min and objects_max objects (the count is drawn uniformly; physics may
+/// end with fewer, but at least objects_min, when objects fall off the table). Simple: throws
 /// core::Error naming `objects_min`, `area_x` and `area_y` when the objects cannot fit (checked
-/// up front from footprint areas, and after every retry failed). Deterministic for a given seed.
+/// up front from footprint areas, and after every retry failed). Physics: throws core::Error
+/// naming the keys when every one of scene_attempts drops left fewer than objects_min objects on
+/// the table or did not come to rest. Deterministic for a given seed.
 std::vector<PlacedObject> PlaceObjects(const std::vector<CatalogueObject>& catalogue,
                                        const PlacementOptions& options,
                                        const TableOptions& table,

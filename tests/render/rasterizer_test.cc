@@ -233,6 +233,54 @@ TEST(Rasterizer, LambertShadingFollowsTheLight) {
   EXPECT_NEAR(back[0], 0.2 * 127.5, 1.5);
 }
 
+TEST(Rasterizer, ObjectsCastShadowsOnTheTableAndAmbientStays) {
+  const geometry::PinholeCamera camera = TestCamera();
+  RenderMesh table = MakeTexturedQuad(1.0, 1.0, cv::Mat(), 1.0);
+  table.colour = Eigen::Vector3f(0.6f, 0.6f, 0.6f);
+  table.specular = 0.0f;
+  const RenderMesh box = RenderMesh::FromMesh(MakeBox(0.1, 0.1, 0.2));
+  const geometry::Rigid3d world_from_box(Eigen::Matrix3d::Identity(), Eigen::Vector3d(0, 0, 0.1));
+  const std::vector<RenderInstance> instances = {{&table, geometry::Rigid3d(), -1},
+                                                 {&box, world_from_box, 0}};
+  Light light;
+  light.position_in_world = Eigen::Vector3d(0.5, 0, 1.0);
+  light.ambient = 0.3;
+  light.diffuse = 0.7;
+  // A camera 1.5 m above the table looking straight down (x right, y towards −y).
+  Eigen::Matrix3d cam_from_world_r;
+  cam_from_world_r << 1, 0, 0, 0, -1, 0, 0, 0, -1;
+  const geometry::Rigid3d cam_from_world(cam_from_world_r, Eigen::Vector3d(0, 0, 1.5));
+  const ShadowMap map = RenderShadowMap({instances[1]}, light, 512, 0.003);
+  RenderOptions with_shadows;
+  with_shadows.shadow = &map;
+  const RenderResult off = Render(camera, cam_from_world, instances, light);
+  const RenderResult on = Render(camera, cam_from_world, instances, light, with_shadows);
+  auto pixel = [&](const Eigen::Vector3d& world) {
+    const Eigen::Vector2d uv = camera.Project(cam_from_world * world);
+    return cv::Point(static_cast<int>(std::lround(uv.x())), static_cast<int>(std::lround(uv.y())));
+  };
+  // The ray from the light over the box's top centre (0, 0, 0.2) meets the table at x = −0.125.
+  const cv::Point behind = pixel(Eigen::Vector3d(-0.125, 0, 0));
+  ASSERT_EQ(on.instance.at<int32_t>(behind), -1);  // The table, not the box.
+  const cv::Vec3b shadowed = on.rgb.at<cv::Vec3b>(behind), lit = off.rgb.at<cv::Vec3b>(behind);
+  EXPECT_LT(shadowed[0], 0.6 * lit[0]);
+  EXPECT_NEAR(shadowed[0], 0.6 * 255 * light.ambient, 1.5);  // Ambient only.
+  // Away from the shadow (the lit side of the box, and the table beyond it): unchanged.
+  for (const Eigen::Vector3d& p : {Eigen::Vector3d(0.2, 0.1, 0), Eigen::Vector3d(-0.2, 0.25, 0),
+                                   Eigen::Vector3d(0.0, 0.0, 0.2)}) {
+    EXPECT_EQ(on.rgb.at<cv::Vec3b>(pixel(p)), off.rgb.at<cv::Vec3b>(pixel(p))) << p.transpose();
+  }
+  // Shadows change only shading: depth and instances are the same.
+  EXPECT_EQ(cv::countNonZero(on.depth != off.depth), 0);
+  // The shadow covers a region the size of the box's projection from the light (about
+  // 0.1 × 0.1 m² of top plus the side), not a few pixels, and only darkens.
+  cv::Mat grey_on, grey_off;
+  cv::cvtColor(on.rgb, grey_on, cv::COLOR_RGB2GRAY);
+  cv::cvtColor(off.rgb, grey_off, cv::COLOR_RGB2GRAY);
+  EXPECT_EQ(cv::countNonZero(grey_on > grey_off), 0);
+  EXPECT_GT(cv::countNonZero(grey_on < grey_off - 10), 500);
+}
+
 TEST(Rasterizer, BackFacesOfClosedMeshesAreCulled) {
   const geometry::PinholeCamera camera = TestCamera();
   const RenderMesh box = RenderMesh::FromMesh(MakeBox(0.2, 0.2, 0.2));

@@ -67,6 +67,7 @@ TEST(Footprints, SeparatingAxisOverlap) {
 TEST(Placement, ObjectsRestOnTheTableWithoutOverlap) {
   const std::vector<CatalogueObject> catalogue = BoxCatalogue();
   PlacementOptions options;
+  options.method = PlacementMethod::kSimple;
   options.objects_min = 8;
   options.objects_max = 12;
   options.area_x = 0.7;
@@ -98,7 +99,8 @@ TEST(Placement, ObjectsRestOnTheTableWithoutOverlap) {
 
 TEST(Placement, DeterministicForASeed) {
   const std::vector<CatalogueObject> catalogue = BoxCatalogue();
-  const PlacementOptions options;
+  PlacementOptions options;
+  options.method = PlacementMethod::kSimple;
   const std::vector<PlacedObject> a = PlaceObjects(catalogue, options, TableOptions(), 42);
   const std::vector<PlacedObject> b = PlaceObjects(catalogue, options, TableOptions(), 42);
   const std::vector<PlacedObject> c = PlaceObjects(catalogue, options, TableOptions(), 43);
@@ -113,6 +115,7 @@ TEST(Placement, DeterministicForASeed) {
 TEST(Placement, ImpossibleConfigurationNamesTheKey) {
   const std::vector<CatalogueObject> catalogue = BoxCatalogue();
   PlacementOptions options;
+  options.method = PlacementMethod::kSimple;
   options.objects_min = 16;
   options.objects_max = 16;
   options.area_x = 0.2;
@@ -127,7 +130,7 @@ TEST(Placement, ImpossibleConfigurationNamesTheKey) {
             }).find("objects_max"),
             std::string::npos);
   options = PlacementOptions();
-  options.area_x = 5.0;
+  options.area_x = 5.0;  // Checked for both methods.
   EXPECT_NE(
       ErrorMessage([&] { PlaceObjects(catalogue, options, TableOptions(), 0); }).find("area_x"),
       std::string::npos);
