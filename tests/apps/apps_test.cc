@@ -66,7 +66,10 @@ TEST(Bench, PrintsTableAndWritesJson) {
   const fs::path json = FreshDir("symfm6d_bench") / "bench.json";
   const RunResult run = RunApp(
       "symfm6d_bench",
-      "--runs 2 --warmup 0 --points 500 --exact-points 100 --skip-paper --json " + json.string());
+      "--runs 2 --warmup 0 --points 500 --exact-points 100 --skip-paper --skip-network "
+      "--skip-train --skip-generation --ceiling-matmul 128 --ceiling-channels 8 --ceiling-height "
+      "16 --ceiling-width 16 --ceiling-runs 1 --json " +
+          json.string());
   ASSERT_EQ(run.exit_code, 0) << run.output;
   EXPECT_NE(run.output.find("| pose stage per object, 500 points"), std::string::npos)
       << run.output;
