@@ -156,19 +156,35 @@ Batch Collate(const std::vector<Batch>& batches) {
 }
 
 Batch ToDevice(const Batch& batch, const torch::Device& device) {
-  Batch out;
-  out.input = batch.input.To(device);
+  // CPU → CUDA: page-locked host memory first, then an asynchronous copy (the stream orders it
+  // before the kernels that read it). Already pinned tensors (a worker's) are not copied again.
   auto move = [&](const torch::Tensor& t) {
+    if (!t.defined()) return t;
     if (device.is_cuda() && t.device().is_cpu())
-      return t.pin_memory().to(device, /*non_blocking=*/true);
+      return (t.is_pinned() ? t : t.pin_memory()).to(device, /*non_blocking=*/true);
     return t.to(device);
   };
-  out.targets.labels = move(batch.targets.labels);
-  out.targets.kp_offsets = move(batch.targets.kp_offsets);
-  out.targets.ctr_offsets = move(batch.targets.ctr_offsets);
-  out.targets.sym_kp_offsets = move(batch.targets.sym_kp_offsets);
-  out.targets.sym_ctr_offsets = move(batch.targets.sym_ctr_offsets);
-  out.targets.sym_valid = move(batch.targets.sym_valid);
+  auto move_all = [&](auto& tensors) {
+    for (torch::Tensor& t : tensors) t = move(t);
+  };
+  Batch out = batch;
+  models::ModelInput& in = out.input;
+  in.rgb = move(in.rgb);
+  in.cld_rgb_nrm = move(in.cld_rgb_nrm);
+  move_all(in.cld_xyz);
+  move_all(in.cld_nei_idx);
+  move_all(in.cld_sub_idx);
+  move_all(in.cld_interp_idx);
+  move_all(in.r2p_ds_nei_idx);
+  move_all(in.p2r_ds_nei_idx);
+  move_all(in.r2p_up_nei_idx);
+  move_all(in.p2r_up_nei_idx);
+  in.choose = move(in.choose);
+  Targets& t = out.targets;
+  for (torch::Tensor* target : {&t.labels, &t.kp_offsets, &t.ctr_offsets, &t.sym_kp_offsets,
+                                &t.sym_ctr_offsets, &t.sym_valid}) {
+    *target = move(*target);
+  }
   return out;
 }
 

@@ -7,8 +7,8 @@
 #include "symfm6d/distributed/gradient_sync.h"
 #include "symfm6d/engine/lr_schedule.h"
 #include "symfm6d/models/sync_batch_norm.h"
+#include "symfm6d/tensor/autocast.h"
 
-#include <ATen/autocast_mode.h>
 #include <nlohmann/json.hpp>
 
 #include <cmath>
@@ -76,24 +76,6 @@ void StateFromJson(const std::string& text, TrainingState* s) {
   s->schedule = j["schedule"].get<std::string>();
 }
 
-// CUDA autocast (bfloat16: no loss scaling needed) for the scope of a forward pass.
-class AutocastScope {
- public:
-  explicit AutocastScope(bool enabled) : enabled_(enabled) {
-    if (!enabled_) return;
-    at::autocast::set_autocast_gpu_dtype(at::kBFloat16);
-    at::autocast::set_enabled(true);
-  }
-  ~AutocastScope() {
-    if (!enabled_) return;
-    at::autocast::set_enabled(false);
-    at::autocast::clear_cache();
-  }
-
- private:
-  bool enabled_;
-};
-
 }  // namespace
 
 std::vector<EpochSummary> Train(models::PoseNet& model,
@@ -107,8 +89,9 @@ std::vector<EpochSummary> Train(models::PoseNet& model,
   const int world = group != nullptr ? group->world_size() : 1;
   const int rank = group != nullptr ? group->rank() : 0;
   const bool lead = rank == 0;
+  const torch::Device device = model->parameters().front().device();
   if (options.amp) {
-    SYMFM6D_CHECK(model->parameters().front().is_cuda(),
+    SYMFM6D_CHECK(device.is_cuda(),
                   "train.amp (bfloat16 autocast) needs the model on a CUDA device (--device cuda)");
   }
   if (lead) fs::create_directories(options.run_dir);
@@ -157,6 +140,11 @@ std::vector<EpochSummary> Train(models::PoseNet& model,
   std::shared_ptr<distributed::ProcessGroup> gradient_group;
   std::unique_ptr<distributed::GradientSync> sync;
   int64_t sync_bn_layers = 0;
+  // However Train() ends, the model's batch norms are LibTorch's again afterwards.
+  struct SyncBnOff {
+    torch::nn::Module& module;
+    ~SyncBnOff() { models::EnableSyncBatchNorm(module, nullptr); }
+  } sync_bn_off{*model};
   if (group != nullptr && world > 1) {
     std::vector<torch::Tensor> everything = model->parameters();
     for (const torch::Tensor& b : model->buffers()) everything.push_back(b);
@@ -191,6 +179,20 @@ std::vector<EpochSummary> Train(models::PoseNet& model,
         options.batch_size * world,
         sync_bn_layers > 0 ? std::to_string(sync_bn_layers) + " synchronised batch norms"
                            : std::string("batch norm per process (train.sync_bn: false)"));
+  }
+  if (options.sync_bn && world == 1) {
+    // One process: the statistics of its whole batch, with the same arithmetic as several
+    // processes (models::SyncBatchNormForward, the reduction over a group of one). LibTorch's
+    // own kernel computes x·(γ/σ) + (β − μγ/σ), which cancels catastrophically in channels
+    // whose mean is large against their spread, and the network amplifies that rounding (by
+    // 1/σ in the backward pass): its gradients differ from the centred formula's by up to 15 %
+    // after one step (tests/distributed/data_parallel_test.cc), so runs on 1 and N processes
+    // could not agree if they used different kernels.
+    sync_bn_layers = models::EnableSyncBatchNorm(*model, [](torch::Tensor&) {});
+    SYMFM6D_LOG_INFO(
+        "train.sync_bn: {} batch norms compute their statistics as synchronised "
+        "batch norm does (one process)",
+        sync_bn_layers);
   }
   if (options.resume) {
     SYMFM6D_LOG_INFO("resumed {} at epoch {}, step {}, sample {}", last_path, state.epoch,
@@ -265,7 +267,10 @@ std::vector<EpochSummary> Train(models::PoseNet& model,
       } else if (parts.empty()) {
         continue;
       }
-      const data::Batch batch = data::Collate(parts);
+      // On CUDA: pinned host memory and asynchronous copies (data::ToDevice); on the CPU the
+      // tensors stay where they are.
+      const data::Batch batch =
+          data::ToDevice(parts.size() == 1 ? parts[0] : data::Collate(parts), device);
       data_s += step_timer.ElapsedSeconds();
       const double data_end = step_timer.ElapsedSeconds();
       if (options.schedule == TrainerOptions::Schedule::kCyclic)
@@ -273,7 +278,7 @@ std::vector<EpochSummary> Train(models::PoseNet& model,
       optimizer.zero_grad();
       models::ModelOutput output;
       {
-        AutocastScope autocast(options.amp);
+        tensor::CudaAutocast autocast(options.amp);
         output = model->forward(batch.input);
       }
       if (options.amp) {
@@ -417,7 +422,6 @@ std::vector<EpochSummary> Train(models::PoseNet& model,
         local_report.steps > 0 ? 1000.0 * wait_s_sum / static_cast<double>(local_report.steps)
                                : 0.0;
     local_report.allreduce_ms = 1000.0 * sync->MeasureAllReduce(5);
-    local_report.sync_bn_layers = sync_bn_layers;
     std::vector<torch::Tensor> everything = UniqueParameters(*model);
     for (const torch::Tensor& b : model->buffers()) everything.push_back(b);
     local_report.replica_max_abs_diff = distributed::ReplicaDifference(*group, everything);
@@ -429,9 +433,9 @@ std::vector<EpochSummary> Train(models::PoseNet& model,
         local_report.allreduce_wait_ms,
         local_report.replica_max_abs_diff == 0 ? "identical" : "NOT identical",
         local_report.replica_max_abs_diff);
-    if (sync_bn_layers > 0) models::EnableSyncBatchNorm(*model, nullptr);
     group->Barrier();
   }
+  local_report.sync_bn_layers = sync_bn_layers;
   if (report != nullptr) *report = local_report;
   return summaries;
 }
