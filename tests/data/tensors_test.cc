@@ -46,18 +46,7 @@ preprocess::Sample MakeSample(int views, uint64_t seed) {
   return std::move(*sample);
 }
 
-Batch MakeBatch(int views, uint64_t seed) {
-  std::vector<preprocess::ViewInput> inputs;
-  for (int v = 0; v < views; ++v)
-    inputs.push_back(TopDownView({0.05 * v, 0.0}, 0.7 + 0.05 * v, 0.3 * v, 10));
-  preprocess::SampleOptions options;
-  options.sampling.points_per_view = 1024;
-  std::mt19937_64 rng(seed);
-  const std::optional<preprocess::Sample> sample =
-      preprocess::BuildSample(inputs, {Object()}, options, rng);
-  SYMFM6D_CHECK(sample.has_value(), "no sample");
-  return ToBatch(*sample);
-}
+Batch MakeBatch(int views, uint64_t seed) { return ToBatch(MakeSample(views, seed)); }
 
 models::ModelOptions TinyOptions() {
   models::ModelOptions options;

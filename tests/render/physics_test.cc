@@ -11,20 +11,14 @@
 #include <vector>
 
 #include "tests/render/render_test_util.h"
+#include "tests/testing/error_matchers.h"
 
 namespace symfm6d::render {
 namespace {
 
 using testing_util::MakeBox;
 
-std::string ErrorMessage(const std::function<void()>& call) {
-  try {
-    call();
-  } catch (const core::Error& error) {
-    return error.what();
-  }
-  return "";
-}
+using testing::ErrorMessage;
 
 // Boxes and cans, convex (so that MeasureContacts' hulls are their true shapes).
 std::vector<CatalogueObject> MakeConvexCatalogue() {

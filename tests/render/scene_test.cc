@@ -10,6 +10,7 @@
 #include <string>
 
 #include "tests/render/render_test_util.h"
+#include "tests/testing/error_matchers.h"
 
 namespace symfm6d::render {
 namespace {
@@ -27,14 +28,7 @@ std::vector<CatalogueObject> BoxCatalogue() {
   return catalogue;
 }
 
-std::string ErrorMessage(const std::function<void()>& call) {
-  try {
-    call();
-  } catch (const core::Error& error) {
-    return error.what();
-  }
-  return "";
-}
+using testing::ErrorMessage;
 
 TEST(RestPoses, SixFacesUprightFirst) {
   const std::vector<RestPose> poses = ComputeRestPoses(MakeBox(0.1, 0.2, 0.3));
