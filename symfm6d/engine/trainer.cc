@@ -186,8 +186,9 @@ std::vector<EpochSummary> Train(models::PoseNet& model,
     // own kernel computes x·(γ/σ) + (β − μγ/σ), which cancels catastrophically in channels
     // whose mean is large against their spread, and the network amplifies that rounding (by
     // 1/σ in the backward pass): its gradients differ from the centred formula's by up to 15 %
-    // after one step (tests/distributed/data_parallel_test.cc), so runs on 1 and N processes
-    // could not agree if they used different kernels.
+    // after one step (measured 2026-12-17 on a tiny network; the parity test is not committed
+    // yet, see the README's distributed section), so runs on 1 and N processes could not agree
+    // if they used different kernels.
     sync_bn_layers = models::EnableSyncBatchNorm(*model, [](torch::Tensor&) {});
     SYMFM6D_LOG_INFO(
         "train.sync_bn: {} batch norms compute their statistics as synchronised "
