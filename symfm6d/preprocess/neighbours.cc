@@ -306,6 +306,24 @@ inline float SquaredDistance(const float* a, const float* b) {
   return dx * dx + dy * dy + dz * dz;
 }
 
+// The longest ray direction |(x/z, y/z, 1)| of the pixels in [u0, u1] × [v0, v1]: at a corner.
+double LongestRay(const MapCamera& cam, double u0, double u1, double v0, double v1) {
+  double rho = 0;
+  for (const double u : {u0, u1}) {
+    for (const double v : {v0, v1}) {
+      const double x = (u - cam.cx) / cam.fx, y = (v - cam.cy) / cam.fy;
+      rho = std::max(rho, std::sqrt(1 + x * x + y * y));
+    }
+  }
+  return rho;
+}
+
+// The position of pixel (r, c) of the stride-s grid of a full-resolution map.
+const float* GridPixel(const XyzMap& map, int stride, int r, int c) {
+  return &map.xyz[(static_cast<size_t>(r) * stride * map.width + static_cast<size_t>(c) * stride) *
+                  3];
+}
+
 // r2p of one view through image windows (see BuildFusionIndices): the k nearest pixels of the
 // stride-s grid of `map` (full resolution, with a camera) to every query, nearest first.
 std::vector<int64_t> WindowKnn(const XyzMap& map,
@@ -317,23 +335,13 @@ std::vector<int64_t> WindowKnn(const XyzMap& map,
   SYMFM6D_CHECK(k <= grid_w * grid_h, "BuildFusionIndices: ", k,
                 " pixel neighbours but the stride-", stride, " map has ", grid_w * grid_h,
                 " pixels");
-  // The longest ray direction (x/z, y/z, 1) of any pixel: at a corner of the image.
-  double rho = 0;
-  for (const double u : {0.0, map.width - 1.0}) {
-    for (const double v : {0.0, map.height - 1.0}) {
-      const double x = (u - cam.cx) / cam.fx, y = (v - cam.cy) / cam.fy;
-      rho = std::max(rho, std::sqrt(1 + x * x + y * y));
-    }
-  }
+  // The longest ray direction of any pixel: at a corner of the image.
+  const double rho = LongestRay(cam, 0, map.width - 1.0, 0, map.height - 1.0);
   const double f_max = std::max(cam.fx, cam.fy);
   // Map positions carry float rounding (~1e-7 m): keep the bound this much on the safe side.
   constexpr double kSlack_m = 1e-5;
   const Eigen::Matrix3f cam_from_map = cam.map_from_cam_rotation.transpose();
-  auto pixel = [&](int r, int c) {
-    return &map.xyz[(static_cast<size_t>(r) * stride * map.width +
-                     static_cast<size_t>(c) * stride) *
-                    3];
-  };
+  auto pixel = [&](int r, int c) { return GridPixel(map, stride, r, c); };
   std::vector<int64_t> out(static_cast<size_t>(queries.cols()) * k);
   for (Eigen::Index q = 0; q < queries.cols(); ++q) {
     const Eigen::Vector3f query = queries.col(q);
@@ -403,13 +411,8 @@ std::vector<int64_t> ProjectedNearest(const XyzMap& map,
   const double margin = 0.25 * std::max(map.width, map.height);
   const int cells_x = static_cast<int>(std::ceil((map.width + 2 * margin) / cell));
   const int cells_y = static_cast<int>(std::ceil((map.height + 2 * margin) / cell));
-  double rho = 0;  // The longest ray direction (x/z, y/z, 1) of the extended image.
-  for (const double u : {-margin, map.width + margin}) {
-    for (const double v : {-margin, map.height + margin}) {
-      const double x = (u - cam.cx) / cam.fx, y = (v - cam.cy) / cam.fy;
-      rho = std::max(rho, std::sqrt(1 + x * x + y * y));
-    }
-  }
+  // The longest ray direction of the extended image.
+  const double rho = LongestRay(cam, -margin, map.width + margin, -margin, map.height + margin);
   const double f_max = std::max(cam.fx, cam.fy);
   constexpr double kSlack_m = 1e-5;  // Float rounding of the map positions, with room to spare.
   constexpr int kMaxRing = 4;        // Then the tree.
@@ -432,11 +435,7 @@ std::vector<int64_t> ProjectedNearest(const XyzMap& map,
     }
     far.push_back(static_cast<int32_t>(i));
   }
-  auto pixel = [&](int r, int c) {
-    return &map.xyz[(static_cast<size_t>(r) * stride * map.width +
-                     static_cast<size_t>(c) * stride) *
-                    3];
-  };
+  auto pixel = [&](int r, int c) { return GridPixel(map, stride, r, c); };
   if (far.size() * 4 > static_cast<size_t>(m)) {  // Mostly outside this view: the tree.
     Eigen::Matrix3Xf pixels(3, static_cast<Eigen::Index>(grid_w) * grid_h);
     for (int r = 0; r < grid_h; ++r) {
