@@ -31,7 +31,9 @@ const std::string kSource = SYMFM6D_SOURCE_DIR;
 // Four generated scenes of three views: four training samples, two steps of a global batch of 2.
 const fs::path& Data() {
   static const fs::path data = [] {
-    const fs::path dir = FreshDir("symfm6d_distributed_data", true) / "data";
+    // Per process: ctest runs this file's tests in parallel, each regenerating its data.
+    const fs::path dir =
+        FreshDir("symfm6d_distributed_data_" + std::to_string(getpid()), true) / "data";
     const RunResult r = RunApp("symfm6d_generate", "--config " + kSource +
                                                        "/configs/generate/main.yaml --objects "
                                                        "2,13,19 --objects-min 2 --objects-max 3 "
