@@ -11,13 +11,13 @@
 // OUT/camera.json, OUT/{split}/{scene:06d}/ (symfm6d/render/bop_writer.h).
 // ycbv / mvycb: one video / sequence per scene plus the class lists, keypoint files, models and
 // split lists of those layouts (symfm6d/render/ycb_writer.h); mvycb uses the SymMovCam camera.
-// --scans adds every mesh of a folder (scripts/fetch_scans.sh writes the Stanford bunny,
-// armadillo and dragons to data/scans) as non-symmetric objects with ids 25, 26, ... in file-name
-// order, textured and scaled to --scan-size-cm (mesh/scanned_objects.h).
-// Always OUT/preview.png (RGB, coloured depth and instance labels of every view of the first
-// scene) and OUT/generate_info.json. Scenes already on disk are kept, so an interrupted run
-// continues where it stopped; scene i is generated from core::DeriveSeed(seed, i), whatever the
-// thread count or the order.
+// --scans (config key objects.scans) adds every mesh of a folder (scripts/fetch_scans.sh writes the
+// Stanford bunny, armadillo and dragons to data/scans) as non-symmetric objects with ids 25, 26,
+// ... in file-name order, textured and scaled to --scan-size-cm (mesh/scanned_objects.h). Always
+// OUT/preview.png (RGB, coloured depth and instance labels of every view of the first scene) and
+// OUT/generate_info.json. Scenes already on disk are kept, so an interrupted run continues where it
+// stopped; scene i is generated from core::DeriveSeed(seed, i), whatever the thread count or the
+// order.
 #include "symfm6d/core/check.h"
 #include "symfm6d/core/logging.h"
 #include "symfm6d/core/progress.h"
@@ -25,7 +25,6 @@
 #include "symfm6d/core/text.h"
 #include "symfm6d/core/timer.h"
 #include "symfm6d/io/mvycb.h"
-#include "symfm6d/mesh/scanned_objects.h"
 #include "symfm6d/render/bop_writer.h"
 #include "symfm6d/render/generator.h"
 #include "symfm6d/render/ycb_writer.h"
@@ -109,37 +108,26 @@ void RunGenerate(const CommonFlags& common, const GenerateFlags& flags, const CL
       flags.threads > 0 ? flags.threads : std::max(1u, std::thread::hardware_concurrency());
 
   core::Timer setup_timer;
-  std::vector<render::CatalogueObject> catalogue = render::BuiltinCatalogue(flags.extras);
-  if (!flags.scans.empty()) {
+  render::ObjectSetOptions& objects = options.objects;
+  if (flags.extras) objects.extras = true;
+  if (app.count("--scans") > 0) objects.scans = flags.scans;
+  if (app.count("--scan-size-cm") > 0) {
     SYMFM6D_CHECK(flags.scan_size_cm >= 5 && flags.scan_size_cm <= 20,
                   "--scan-size-cm must be in [5, 20], got ", flags.scan_size_cm);
-    mesh::ScanOptions scan;
-    scan.size_m = flags.scan_size_cm / 100;
-    for (mesh::ModelEntry& entry :
-         mesh::LoadScannedObjects(flags.scans, mesh::kFirstScanObjectId, scan)) {
-      catalogue.push_back(
-          render::MakeCatalogueObject(entry.id, entry.name, std::move(entry.mesh), {}));
-    }
+    objects.scan_size_cm = flags.scan_size_cm;
   }
   if (!flags.objects.empty()) {
-    std::vector<render::CatalogueObject> chosen;
+    objects.ids.clear();
     for (const std::string& part : core::SplitList(flags.objects)) {
-      int id = 0;
       try {
-        id = std::stoi(part);
+        objects.ids.push_back(std::stoi(part));
       } catch (const std::exception&) {
         SYMFM6D_THROW("--objects: '", part, "' is not an object id");
       }
-      auto it = std::find_if(catalogue.begin(), catalogue.end(),
-                             [&](const render::CatalogueObject& o) { return o.obj_id == id; });
-      SYMFM6D_CHECK(it != catalogue.end(), "--objects: no object ", id, " (1-21",
-                    flags.extras ? ", 22-24" : "; 22-24 with --extras",
-                    flags.scans.empty() ? "; 25+ with --scans" : "; scans from 25", ")");
-      chosen.push_back(*it);
     }
-    SYMFM6D_CHECK(!chosen.empty(), "--objects: empty list");
-    catalogue = std::move(chosen);
+    SYMFM6D_CHECK(!objects.ids.empty(), "--objects: empty list");
   }
+  const std::vector<render::CatalogueObject> catalogue = render::MakeCatalogue(objects);
   const render::SceneAssets assets = render::MakeSceneAssets(options, common.seed);
   namespace fs = std::filesystem;
   fs::create_directories(flags.out);

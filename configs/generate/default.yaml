@@ -71,3 +71,11 @@ light:                    # one point light per scene
   shadows: true           # objects cast shadows on the table and each other (a shadow map per scene)
   shadow_map_size: 512    # shadow map texels per side (aimed at the objects: ~1-2 mm a texel)
   shadow_bias_m: 0.003    # depth tolerance of the shadow test
+
+objects:                  # which objects scenes are made of (--extras, --objects, --scans override)
+  extras: false           # also the extra symmetric objects 22-24
+  ids: []                 # object ids to use, e.g. [2, 13, 19, 25]; empty: all of the set
+  scans: ""               # folder of scanned meshes (bash scripts/fetch_scans.sh: data/scans), each
+                          # a non-symmetric object 25, 26, ... in file-name order; relative to the
+                          # working directory; "": none
+  scan_size_cm: 12        # longest side of each scan, 5-20 cm

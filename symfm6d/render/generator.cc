@@ -258,6 +258,11 @@ void ParseSceneConfig(const std::string& yaml_text,
       {"shadows", Set(options.shadows)},
       {"shadow_map_size", Set(options.shadow_map_size)},
       {"shadow_bias_m", Set(options.shadow_bias_m)}};
+  ObjectSetOptions& objects = options.objects;
+  const std::map<std::string, Setter> object_keys = {{"extras", Set(objects.extras)},
+                                                     {"ids", Set(objects.ids)},
+                                                     {"scans", Set(objects.scans)},
+                                                     {"scan_size_cm", Set(objects.scan_size_cm)}};
   const std::map<std::string, Setter> top = {{"width", Set(options.width)},
                                              {"height", Set(options.height)},
                                              {"fx", Set(options.fx)},
@@ -271,7 +276,8 @@ void ParseSceneConfig(const std::string& yaml_text,
                                              {"placement", section("placement", placement_keys)},
                                              {"rig", section("rig", rig_keys)},
                                              {"noise", section("noise", noise_keys)},
-                                             {"light", section("light", light_keys)}};
+                                             {"light", section("light", light_keys)},
+                                             {"objects", section("objects", object_keys)}};
   ApplyMap(root, what, "", top);
   try {
     options.Check();
@@ -322,6 +328,7 @@ void SceneOptions::Check() const {
   placement.Check(table);
   rig.Check();
   noise.Check();
+  objects.Check();
   SYMFM6D_CHECK(view_sets >= 1, "view_sets must be >= 1, got ", view_sets);
   SYMFM6D_CHECK(visib_delta_m >= 0, "visib_delta_m must be >= 0, got ", visib_delta_m);
   SYMFM6D_CHECK(light_min_height_m > 0 && light_max_height_m >= light_min_height_m,

@@ -58,6 +58,7 @@ struct SceneOptions {
   double visib_delta_m = 0.005;  ///< BOP's delta for synthetic (PBR) data: 5 mm.
   int silhouette_margin = -1;    ///< Pixels past each border; −1: max(width, height).
   DepthNoiseOptions noise;
+  ObjectSetOptions objects;
   // Lighting, drawn per scene.
   double light_min_height_m = 0.8;
   double light_max_height_m = 1.8;
@@ -73,9 +74,10 @@ struct SceneOptions {
 
 /// Reads scene options from a YAML file (configs/generate/default.yaml documents every key):
 /// top-level width, height, view_sets, visib_delta_m, silhouette_margin and the sections table,
-/// placement, rig (with `type`: fixcam, wigglecam, symmovcam), noise and light, each key named as
-/// the option it sets. Keys that are absent keep their value in `options`. Throws core::Error
-/// naming the file and the key on an unknown key, a value of the wrong type or a bad value.
+/// placement, rig (with `type`: fixcam, wigglecam, symmovcam), noise, light and objects, each key
+/// named as the option it sets. Keys that are absent keep their value in `options`. Throws
+/// core::Error naming the file and the key on an unknown key, a value of the wrong type or a bad
+/// value.
 void LoadSceneConfig(const std::string& path, SceneOptions& options);
 /// The same from YAML text; `what` names the source in errors.
 void ParseSceneConfig(const std::string& yaml_text, const std::string& what, SceneOptions& options);

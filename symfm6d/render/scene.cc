@@ -3,6 +3,7 @@
 #include "symfm6d/core/check.h"
 #include "symfm6d/core/logging.h"
 #include "symfm6d/core/random.h"
+#include "symfm6d/mesh/scanned_objects.h"
 
 #include <Eigen/Geometry>
 
@@ -79,6 +80,39 @@ std::vector<CatalogueObject> BuiltinCatalogue(bool with_extras,
                                             std::move(object.symmetry)));
   }
   return catalogue;
+}
+
+void ObjectSetOptions::Check() const {
+  SYMFM6D_CHECK(scan_size_cm >= 5 && scan_size_cm <= 20,
+                "objects.scan_size_cm must be in [5, 20], got ", scan_size_cm);
+  for (size_t i = 0; i < ids.size(); ++i) {
+    SYMFM6D_CHECK(std::find(ids.begin(), ids.begin() + i, ids[i]) == ids.begin() + i,
+                  "objects.ids lists object ", ids[i], " twice");
+  }
+}
+
+std::vector<CatalogueObject> MakeCatalogue(const ObjectSetOptions& options) {
+  options.Check();
+  std::vector<CatalogueObject> catalogue = BuiltinCatalogue(options.extras);
+  if (!options.scans.empty()) {
+    mesh::ScanOptions scan;
+    scan.size_m = options.scan_size_cm / 100;
+    for (mesh::ModelEntry& entry :
+         mesh::LoadScannedObjects(options.scans, mesh::kFirstScanObjectId, scan)) {
+      catalogue.push_back(MakeCatalogueObject(entry.id, entry.name, std::move(entry.mesh), {}));
+    }
+  }
+  if (options.ids.empty()) return catalogue;
+  std::vector<CatalogueObject> chosen;
+  for (int id : options.ids) {
+    auto it = std::find_if(catalogue.begin(), catalogue.end(),
+                           [id](const CatalogueObject& object) { return object.obj_id == id; });
+    SYMFM6D_CHECK(it != catalogue.end(), "objects.ids: no object ", id, " (1-21",
+                  options.extras ? ", 22-24" : "; 22-24 with objects.extras",
+                  options.scans.empty() ? "; 25+ with objects.scans" : "; scans from 25", ")");
+    chosen.push_back(*it);
+  }
+  return chosen;
 }
 
 void TableOptions::Check() const {

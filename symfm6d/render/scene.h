@@ -68,6 +68,23 @@ CatalogueObject MakeCatalogueObject(int obj_id,
 std::vector<CatalogueObject> BuiltinCatalogue(bool with_extras = false,
                                               const mesh::BuiltinOptions& options = {});
 
+/// Which objects a dataset is made of (config section `objects`; symfm6d_generate's --extras,
+/// --objects, --scans and --scan-size-cm override it).
+struct ObjectSetOptions {
+  bool extras = false;   ///< Key `objects.extras`: also the extra symmetric objects (ids 22-24).
+  std::vector<int> ids;  ///< Key `objects.ids`: the object ids to use, in this order; empty: all.
+  /// Key `objects.scans`: a folder whose every mesh becomes a non-symmetric object (ids 25, 26,
+  /// ... in file-name order; scripts/fetch_scans.sh fills data/scans); empty: none.
+  std::string scans;
+  double scan_size_cm = 12;  ///< Key `objects.scan_size_cm`: longest side of each scan, 5-20 cm.
+  void Check() const;
+};
+
+/// The built-in objects (plus the extras), plus every mesh of `options.scans`, restricted to
+/// `options.ids` when given. Throws naming the key on an id that is not in the set or a folder
+/// without meshes.
+std::vector<CatalogueObject> MakeCatalogue(const ObjectSetOptions& options);
+
 /// The table, metres.
 struct TableOptions {
   double size_x = 1.2;  ///< Table top extent along x, centred at the origin.

@@ -186,7 +186,7 @@ TEST(Objects, BuiltinThenPrepareFindsTheSymmetriesAgain) {
 }
 
 // The scans of scripts/fetch_scans.sh: prepared at a given size (any input units), textured,
-// asymmetric; and placed in scenes by symfm6d_generate --scans with ids from 25.
+// asymmetric; and placed in scenes by symfm6d_generate (config key objects.scans) with ids from 25.
 TEST(Objects, ScansArePreparedAtTheirSizeAndPlacedInScenes) {
   namespace scans = symfm6d::mesh::testing;
   for (const std::string& file : scans::ScanFiles()) {
@@ -209,9 +209,14 @@ TEST(Objects, ScansArePreparedAtTheirSizeAndPlacedInScenes) {
     EXPECT_TRUE(fs::exists(fs::path(models) / ("models/obj_00000" + id + ".png"))) << id;
   }
   const std::string scenes = (root / "scenes").string();
-  run = RunApp("symfm6d_generate", "--out " + scenes + " --scans " + scans::ScansDir() +
-                                       " --objects 25,26,27,28 --objects-min 4 --objects-max 4 "
-                                       "--threads 1 --scenes 1 --width 320 --height 240");
+  {  // The scans named in the scene config (objects.scans), not by --scans.
+    std::ofstream config(root / "scans.yaml");
+    config << "width: 320\nheight: 240\nplacement: {objects_min: 4, objects_max: 4}\n"
+              "objects: {scans: \""
+           << scans::ScansDir() << "\", ids: [25, 26, 27, 28]}\n";
+  }
+  run = RunApp("symfm6d_generate", "--out " + scenes + " --config " +
+                                       (root / "scans.yaml").string() + " --threads 1 --scenes 1");
   ASSERT_EQ(run.exit_code, 0) << run.output;
   const nlohmann::json gt = ReadJson(fs::path(scenes) / "train/000000/scene_gt.json");
   std::set<int> ids;

@@ -251,6 +251,12 @@ TEST(SceneConfig, DefaultFileParsesAndKeysApply) {
   EXPECT_DOUBLE_EQ(options.rig.min_distance_m, 0.5);
   EXPECT_EQ(options.placement.objects_max, 4);
   EXPECT_TRUE(options.noise.enabled);
+  ParseSceneConfig("objects: {extras: true, ids: [22, 2], scans: data/scans, scan_size_cm: 8}",
+                   "inline", options);
+  EXPECT_TRUE(options.objects.extras);
+  EXPECT_EQ(options.objects.ids, (std::vector<int>{22, 2}));
+  EXPECT_EQ(options.objects.scans, "data/scans");
+  EXPECT_DOUBLE_EQ(options.objects.scan_size_cm, 8);
 }
 
 TEST(SceneConfig, BadKeysAndValuesAreNamed) {
@@ -261,6 +267,10 @@ TEST(SceneConfig, BadKeysAndValuesAreNamed) {
   const std::string below = ConfigError("rig: {elevation_deg: -30}");
   EXPECT_NE(below.find("elevation_deg"), std::string::npos) << below;
   EXPECT_NE(ConfigError("placement: {objects_min: 9, objects_max: 3}").find("objects_max"),
+            std::string::npos);
+  EXPECT_NE(ConfigError("objects: {scan: x}").find("objects.scan'"), std::string::npos);
+  EXPECT_NE(ConfigError("objects: {ids: 3}").find("objects.ids"), std::string::npos);
+  EXPECT_NE(ConfigError("objects: {scan_size_cm: 30}").find("objects.scan_size_cm"),
             std::string::npos);
 }
 

@@ -1,12 +1,14 @@
 #include "symfm6d/render/scene.h"
 
 #include "symfm6d/core/check.h"
+#include "symfm6d/mesh/mesh_io.h"
 #include "symfm6d/render/rig.h"
 
 #include <Eigen/Geometry>
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <filesystem>
 #include <string>
 
 #include "tests/render/render_test_util.h"
@@ -128,6 +130,50 @@ TEST(Placement, ImpossibleConfigurationNamesTheKey) {
   EXPECT_NE(
       ErrorMessage([&] { PlaceObjects(catalogue, options, TableOptions(), 0); }).find("area_x"),
       std::string::npos);
+}
+
+TEST(Catalogue, ObjectSetChoosesBuiltinsExtrasAndScansInTheGivenOrder) {
+  ObjectSetOptions options;
+  EXPECT_EQ(MakeCatalogue(options).size(), 21u);
+  options.extras = true;
+  options.ids = {22, 13, 2};
+  std::vector<CatalogueObject> catalogue = MakeCatalogue(options);
+  ASSERT_EQ(catalogue.size(), 3u);
+  EXPECT_EQ(catalogue[0].obj_id, 22);
+  EXPECT_EQ(catalogue[1].obj_id, 13);
+  EXPECT_EQ(catalogue[2].obj_id, 2);
+  EXPECT_EQ(catalogue[2].name, "003_cracker_box");
+  // A folder with one mesh: object 25, no symmetry, scaled to scan_size_cm.
+  const std::string scans = testing_util::TestDir();
+  mesh::WriteMesh(MakeBox(2.0, 1.0, 0.5), scans + "/brick.ply");
+  options.scans = scans;
+  options.scan_size_cm = 8;
+  options.ids = {25, 13};
+  catalogue = MakeCatalogue(options);
+  ASSERT_EQ(catalogue.size(), 2u);
+  EXPECT_EQ(catalogue[0].obj_id, 25);
+  EXPECT_EQ(catalogue[0].name, "brick");
+  EXPECT_TRUE(catalogue[0].symmetry.empty());
+  const Eigen::Vector3d extent = catalogue[0].mesh.vertices.rowwise().maxCoeff() -
+                                 catalogue[0].mesh.vertices.rowwise().minCoeff();
+  EXPECT_NEAR(extent.maxCoeff(), 0.08, 1e-6);
+  EXPECT_NEAR(extent.minCoeff(), 0.02, 1e-6);
+}
+
+TEST(Catalogue, BadObjectSetsNameTheKey) {
+  ObjectSetOptions options;
+  options.ids = {99};
+  EXPECT_ERROR_NAMING(MakeCatalogue(options), "objects.ids: no object 99");
+  options.ids = {22};  // An extra, not asked for.
+  EXPECT_ERROR_NAMING(MakeCatalogue(options), "objects.extras");
+  options.ids = {2, 2};
+  EXPECT_ERROR_NAMING(MakeCatalogue(options), "twice");
+  options.ids = {};
+  options.scan_size_cm = 30;
+  EXPECT_ERROR_NAMING(MakeCatalogue(options), "objects.scan_size_cm");
+  options.scan_size_cm = 12;
+  options.scans = testing_util::TestDir();  // Empty folder.
+  EXPECT_ERROR_NAMING(MakeCatalogue(options), options.scans);
 }
 
 Eigen::Vector3d CameraCentre(const geometry::Rigid3d& cam_from_world) {
