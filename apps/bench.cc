@@ -30,6 +30,9 @@
 //    variants with the PSP blocks in the reference's order of operations (before/after).
 // --curves DIR instead times preprocessing, the forward pass and the pose stage against the
 // number of views and of points per view (bench_stages.h: RunCurves).
+// --device cuda[:N] runs the ceiling, forward and training-step rows on that GPU (inputs and
+// weights on the device, torch::cuda::synchronize after every timed call; the buffer-cache
+// variants, CPU-only, are left out); the other rows stay CPU work.
 #include "symfm6d/core/logging.h"
 #include "symfm6d/core/timer.h"
 #include "symfm6d/data/dataset.h"
@@ -138,6 +141,9 @@ struct BenchFlags {
   int ceiling_matmul = 4096;
   int ceiling_channels = 256, ceiling_height = 120, ceiling_width = 160;
   int ceiling_runs = 3;
+  /// --device: the network, training-step and ceiling benchmarks run here (the other stages are
+  /// CPU work by nature); CUDA timings synchronise the device after every call.
+  torch::Device device = torch::kCPU;
   bool profile = false;
   int profile_top = 25;
   std::string json_path;
@@ -162,15 +168,29 @@ std::string Format(const char* format, double a, double b = 0, double c = 0) {
   return text;
 }
 
+/// Waits for the device's queued work (CUDA); nothing on the CPU.
+void Synchronize(const torch::Device& device) {
+  if (device.is_cuda()) torch::cuda::synchronize(device.index());
+}
+
+/// "2 threads" on the CPU, "cuda:0" on a GPU.
+std::string Where(const BenchFlags& flags) {
+  return flags.device.is_cpu() ? std::to_string(flags.threads) + " threads" : flags.device.str();
+}
+
 Ceiling MeasureCeiling(const BenchFlags& flags, std::vector<BenchResult>* results) {
   torch::NoGradGuard no_grad;
   Ceiling ceiling;
   const int64_t n = flags.ceiling_matmul;
-  const torch::Tensor a = torch::randn({n, n}), b = torch::randn({n, n});
-  torch::Tensor product = torch::empty({n, n});
+  const torch::TensorOptions on = torch::TensorOptions().device(flags.device);
+  const torch::Tensor a = torch::randn({n, n}, on), b = torch::randn({n, n}, on);
+  torch::Tensor product = torch::empty({n, n}, on);
   BenchResult r = TimeIt("ceiling: float32 matmul " + std::to_string(n) + "x" + std::to_string(n) +
-                             ", " + std::to_string(flags.threads) + " threads",
-                         1, flags.ceiling_runs, [&] { torch::mm_out(product, a, b); });
+                             ", " + Where(flags),
+                         1, flags.ceiling_runs, [&] {
+                           torch::mm_out(product, a, b);
+                           Synchronize(flags.device);
+                         });
   ceiling.matmul_gflops = 2.0 * static_cast<double>(n * n * n) / (r.median_ms * 1e6);
   r.note = Format("%.1f GFLOP/s (%.1f GFLOP per product)", ceiling.matmul_gflops,
                   2e-9 * static_cast<double>(n * n * n));
@@ -180,13 +200,15 @@ Ceiling MeasureCeiling(const BenchFlags& flags, std::vector<BenchResult>* result
   for (const bool channels_last : {false, true}) {
     const auto format =
         channels_last ? torch::MemoryFormat::ChannelsLast : torch::MemoryFormat::Contiguous;
-    const torch::Tensor x = torch::randn({1, c, h, w}).contiguous(format);
-    const torch::Tensor weight = torch::randn({c, c, 3, 3}).contiguous(format);
+    const torch::Tensor x = torch::randn({1, c, h, w}, on).contiguous(format);
+    const torch::Tensor weight = torch::randn({c, c, 3, 3}, on).contiguous(format);
     r = TimeIt("ceiling: 3x3 convolution " + std::to_string(c) + "->" + std::to_string(c) +
                    " channels, " + std::to_string(w) + "x" + std::to_string(h) +
-                   (channels_last ? ", channels_last" : "") + ", " + std::to_string(flags.threads) +
-                   " threads",
-               1, flags.ceiling_runs, [&] { torch::conv2d(x, weight, {}, 1, 1); });
+                   (channels_last ? ", channels_last" : "") + ", " + Where(flags),
+               1, flags.ceiling_runs, [&] {
+                 torch::conv2d(x, weight, {}, 1, 1);
+                 Synchronize(flags.device);
+               });
     const double gflops = conv_flop / (r.median_ms * 1e6);
     ceiling.conv_gflops = std::max(ceiling.conv_gflops, gflops);
     r.note = Format("%.1f GFLOP/s (%.1f GFLOP per convolution)", gflops, 1e-9 * conv_flop);
@@ -241,9 +263,16 @@ void BenchNetwork(const std::string& label,
   if (flags.channels_last) {
     folded_cl = models::FoldedForInference(
         plain, models::InferenceOptions().cnn_memory_format(torch::MemoryFormat::ChannelsLast));
+    folded_cl->to(flags.device);
   }
-  const models::ModelInput input = models::RandomModelInput(
-      1, views, height, width, points_per_view, options.knn(), options.point_features());
+  plain->to(flags.device);
+  folded->to(flags.device);
+  const models::ModelInput input =
+      models::RandomModelInput(1, views, height, width, points_per_view, options.knn(),
+                               options.point_features())
+          .To(flags.device);
+  // The buffer cache keeps CPU buffers; on a GPU its variants are left out.
+  const bool cache = flags.device.is_cpu();
   torch::NoGradGuard no_grad;
   int64_t macs = 0, reference_macs = 0;
   {
@@ -279,13 +308,18 @@ void BenchNetwork(const std::string& label,
     names.push_back("forward " + what + ", BN folded");
     fns.push_back([&] { folded_out = folded->forward(input); });
   }
-  names.push_back("forward " + what + ", BN folded + buffer cache");
-  fns.push_back([&] {
-    models::SetCpuBufferCache(true);
-    cached_out = folded->forward(input);
-    models::SetCpuBufferCache(false);
-  });
-  if (flags.compare_order) {
+  if (cache) {
+    names.push_back("forward " + what + ", BN folded + buffer cache");
+    fns.push_back([&] {
+      models::SetCpuBufferCache(true);
+      cached_out = folded->forward(input);
+      models::SetCpuBufferCache(false);
+    });
+  } else if (!all_variants) {
+    names.push_back("forward " + what + ", BN folded");
+    fns.push_back([&] { folded->forward(input); });
+  }
+  if (flags.compare_order && cache) {
     names.push_back("forward " + what + ", BN folded + buffer cache, reference PSP order");
     fns.push_back([&] {
       models::SetCpuBufferCache(true);
@@ -299,9 +333,15 @@ void BenchNetwork(const std::string& label,
     names.push_back("forward " + what + ", BN folded + channels_last");
     fns.push_back([&] { folded_cl->forward(input); });
   }
+  for (std::function<void()>& fn : fns) {
+    fn = [fn, &flags] {
+      fn();
+      Synchronize(flags.device);
+    };
+  }
   std::vector<BenchResult> timed = TimeInterleaved(names, fns, warmup, runs);
   double cache_diff = -1;
-  if (all_variants) {
+  if (all_variants && cache) {
     // The cache must not change a single value: the last folded and cached outputs.
     cache_diff = (cached_out.seg_logits - folded_out.seg_logits).abs().max().item<double>() +
                  (cached_out.kp_offsets - folded_out.kp_offsets).abs().max().item<double>() +
@@ -311,7 +351,7 @@ void BenchNetwork(const std::string& label,
   for (size_t i = 0; i < timed.size(); ++i) {
     const bool reference_order = names[i].find("reference PSP order") != std::string::npos;
     timed[i].note =
-        std::to_string(flags.threads) + " threads; " +
+        Where(flags) + "; " +
         AchievedNote(reference_order ? reference_macs : macs, timed[i].median_ms, ceiling);
     if (all_variants)
       timed[i].note += Format("; %.2fx plain", timed[i].median_ms / timed[0].median_ms);
@@ -339,11 +379,14 @@ void BenchTrain(const std::string& label,
                 const Ceiling& ceiling,
                 std::vector<BenchResult>* results,
                 nlohmann::json* flops) {
-  bench::TrainStep step(options);
-  const models::ModelInput input = models::RandomModelInput(
-      1, 1, height, width, points_per_view, options.knn(), options.point_features());
-  const data::Targets targets =
-      bench::RandomTargets(points_per_view, options.n_classes(), options.n_keypoints());
+  bench::TrainStep step(options, flags.device);
+  data::Batch batch;
+  batch.input = models::RandomModelInput(1, 1, height, width, points_per_view, options.knn(),
+                                         options.point_features());
+  batch.targets = bench::RandomTargets(points_per_view, options.n_classes(), options.n_keypoints());
+  batch = data::ToDevice(batch, flags.device);
+  const models::ModelInput& input = batch.input;
+  const data::Targets& targets = batch.targets;
   int64_t macs = 0, reference_macs = 0;
   {
     tensor::OpRecorder recorder(/*time_ops=*/flags.profile);
@@ -366,15 +409,18 @@ void BenchTrain(const std::string& label,
   const std::string what = "training step " + label + ", 1 view " + std::to_string(width) + "x" +
                            std::to_string(height) + ", " + std::to_string(points_per_view) +
                            " points, batch 1";
-  std::vector<std::string> names = {what + " (forward, loss, backward, Adam)",
-                                    what + ", buffer cache"};
-  std::vector<std::function<void()>> fns = {[&] { step.Run(input, targets); },
-                                            [&] {
-                                              models::SetCpuBufferCache(true);
-                                              step.Run(input, targets);
-                                              models::SetCpuBufferCache(false);
-                                            }};
-  if (flags.compare_order) {
+  std::vector<std::string> names = {what + " (forward, loss, backward, Adam)"};
+  std::vector<std::function<void()>> fns = {[&] { step.Run(input, targets); }};
+  const bool cache = flags.device.is_cpu();  // CPU buffers only.
+  if (cache) {
+    names.push_back(what + ", buffer cache");
+    fns.push_back([&] {
+      models::SetCpuBufferCache(true);
+      step.Run(input, targets);
+      models::SetCpuBufferCache(false);
+    });
+  }
+  if (flags.compare_order && cache) {
     for (const bool cache : {false, true}) {
       names.push_back(what + (cache ? ", buffer cache" : "") + ", reference PSP order");
       fns.push_back([&step, &input, &targets, cache] {
@@ -386,10 +432,16 @@ void BenchTrain(const std::string& label,
       });
     }
   }
+  for (std::function<void()>& fn : fns) {
+    fn = [fn, &flags] {
+      fn();
+      Synchronize(flags.device);
+    };
+  }
   std::vector<BenchResult> timed = TimeInterleaved(names, fns, /*warmup=*/1, flags.train_runs);
   for (BenchResult& r : timed) {
     const bool reference_order = r.name.find("reference PSP order") != std::string::npos;
-    r.note = std::to_string(flags.threads) + " threads; " +
+    r.note = Where(flags) + "; " +
              AchievedNote(reference_order ? reference_macs : macs, r.median_ms, ceiling);
     if (reference_ms > 0) {
       r.note += Format("; %.2fx the reference's %.1f s (target <= 0.75x)",
@@ -445,9 +497,10 @@ void BenchGenerationAndLoading(const BenchFlags& flags,
   }
 }
 
-void RunBench(const CommonFlags& common, const BenchFlags& flags) {
+void RunBench(const CommonFlags& common, const BenchFlags& given_flags) {
   core::SetLogLevel(core::ParseLogLevel(common.log_level));
-  tensor::ParseDevice(common.device);  // The stages benchmarked here run on the CPU.
+  BenchFlags flags = given_flags;
+  flags.device = tensor::ParseDevice(common.device);
   tensor::SeedEverything(common.seed);
   SYMFM6D_CHECK(flags.points >= 10 && flags.model_points >= 10 && flags.exact_points >= 10,
                 "--points, --model-points and --exact-points must be >= 10");

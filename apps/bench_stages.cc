@@ -80,8 +80,9 @@ data::Targets RandomTargets(int64_t points,
   return t;
 }
 
-TrainStep::TrainStep(const models::ModelOptions& options)
+TrainStep::TrainStep(const models::ModelOptions& options, const torch::Device& device)
     : model_(models::CreateModel("symfm6d", options)) {
+  model_->to(device);
   model_->train();
   std::vector<torch::Tensor> unique;
   std::unordered_set<const void*> seen;

@@ -40,8 +40,9 @@ data::Targets RandomTargets(int64_t points,
 /// (losses::ComputeLoss, default options), backward, optimiser step.
 class TrainStep {
  public:
-  /// A fresh model of `options` with Adam (lr 1e-4) over its unique parameters.
-  explicit TrainStep(const models::ModelOptions& options);
+  /// A fresh model of `options` on `device` with Adam (lr 1e-4) over its unique parameters.
+  explicit TrainStep(const models::ModelOptions& options,
+                     const torch::Device& device = torch::kCPU);
   void Run(const models::ModelInput& input, const data::Targets& targets);
   models::PoseNet& model() { return model_; }
 
