@@ -19,10 +19,10 @@ STEPS="${STEPS:-6}"
 REPEATS="${REPEATS:-3}"
 WORKERS="${WORKERS:-1}"
 OUT="${OUT:-$(mktemp -d /tmp/symfm6d_bench_distributed.XXXXXX)}"
+mkdir -p "$OUT"
 for app in symfm6d_generate symfm6d_train; do
   [ -x "$BIN/$app" ] || { echo "error: $BIN/$app is missing (build it first)" >&2; exit 1; }
 done
-command -v jq > /dev/null || { echo "error: jq is needed to read summary.json" >&2; exit 1; }
 cd "$ROOT"
 
 # Enough samples for every run: STEPS steps of 2 samples within one epoch.
@@ -50,11 +50,15 @@ run() {  # NAME REPEAT, then flags
     tail -5 "$OUT/$name.$repeat.log" >&2
     exit 1
   }
-  jq -r --arg name "$name" --arg load "$load" \
-    '[$name, .distributed.world_size, .distributed.threads_per_process, .throughput.steps,
-      .throughput.samples_per_s, .throughput.step_seconds / .throughput.steps,
-      .distributed.allreduce_ms, .distributed.allreduce_wait_ms_per_step,
-      .distributed.gradient_mib, $load] | @tsv' "$dir/summary.json" >> "$OUT/runs.tsv"
+  python3 - "$dir/summary.json" "$name" "$load" >> "$OUT/runs.tsv" << 'EOF'
+import json, sys
+s = json.load(open(sys.argv[1]))
+d, t = s["distributed"], s["throughput"]
+row = [sys.argv[2], d["world_size"], d["threads_per_process"], t["steps"], t["samples_per_s"],
+       t["step_seconds"] / t["steps"], d["allreduce_ms"], d["allreduce_wait_ms_per_step"],
+       d["gradient_mib"], sys.argv[3]]
+print("\t".join(str(x) for x in row))
+EOF
 }
 
 : > "$OUT/runs.tsv"

@@ -3,7 +3,6 @@
 // against one process trained on the same global batches, and resuming with another number of
 // processes. Deterministic CPU mode: one torch thread; no dropout (its masks are per process).
 #include "symfm6d/core/check.h"
-#include "symfm6d/core/random.h"
 #include "symfm6d/distributed/launch.h"
 #include "symfm6d/distributed/process_group.h"
 #include "symfm6d/engine/trainer.h"
@@ -16,6 +15,8 @@
 #include <map>
 #include <thread>
 
+#include "tests/testing/synthetic_source.h"
+#include "tests/testing/two_ranks.h"
 #include <unistd.h>
 
 namespace symfm6d::engine {
@@ -23,50 +24,18 @@ namespace {
 
 namespace fs = std::filesystem;
 
-// Two-view samples of a plane with a labelled box-shaped region that moves with the index; the
-// randomness of every sample comes from (epoch, index) alone.
-class SyntheticSource : public BatchSource {
- public:
-  explicit SyntheticSource(int64_t size) : size_(size) {}
-  int64_t size() const override { return size_; }
-  std::optional<data::Batch> Get(int64_t epoch, int64_t index) override {
-    std::mt19937_64 rng(
-        core::DeriveSeed(static_cast<uint64_t>(epoch) + 11, static_cast<uint64_t>(index)));
-    std::vector<preprocess::ViewInput> views;
-    for (int v = 0; v < 2; ++v) {
-      preprocess::ViewInput view;
-      view.camera = {70.0, 70.0, 31.5, 23.5, 64, 48};
-      const Eigen::Matrix3d down = Eigen::Vector3d(1, -1, -1).asDiagonal();
-      view.world_from_cam = geometry::Rigid3d(
-          Eigen::AngleAxisd(0.4 * v, Eigen::Vector3d::UnitZ()).toRotationMatrix() * down,
-          Eigen::Vector3d(0.05 * v, 0.01 * index, 0.7 + 0.05 * v));
-      // Random relief and colours (a flat constant plane makes many point features constant,
-      // and batch norm of near-constant channels amplifies rounding without bound).
-      cv::RNG pixels(rng());  // Not cv::theRNG(): its state is per thread and order-dependent.
-      view.depth = cv::Mat(48, 64, CV_32F);
-      pixels.fill(view.depth, cv::RNG::UNIFORM, 0.65 + 0.05 * v, 0.75 + 0.05 * v);
-      view.rgb = cv::Mat(48, 64, CV_8UC3);
-      pixels.fill(view.rgb, cv::RNG::UNIFORM, 0, 256);
-      view.object_index = cv::Mat(48, 64, CV_32S, cv::Scalar(-1));
-      view.object_index(cv::Rect(10 + 3 * static_cast<int>(index % 5), 10, 20, 20)).setTo(0);
-      views.push_back(view);
-    }
-    preprocess::ObjectTarget object;
-    object.class_id = 3;
-    object.cam0_from_obj =
-        geometry::Rigid3d(Eigen::Matrix3d::Identity(), Eigen::Vector3d(0, 0, 0.7));
-    object.keypoints_in_obj = 0.03 * Eigen::Matrix3Xd::Identity(3, 8);
-    preprocess::SampleOptions options;
-    options.sampling.points_per_view = 2048;
-    std::optional<preprocess::Sample> sample =
-        preprocess::BuildSample(views, {object}, options, rng);
-    SYMFM6D_CHECK(sample.has_value(), "synthetic sample failed");
-    return data::ToBatch(*sample);
-  }
+using testing::SyntheticSource;
 
- private:
-  int64_t size_;
-};
+// Random relief, a moving box, 2048 points per view (rounding-level agreement needs batch norm
+// over enough values).
+SyntheticSource Source() {
+  testing::SyntheticSourceOptions options;
+  options.points_per_view = 2048;
+  options.relief = true;
+  options.moving_box = true;
+  options.seed = 11;
+  return SyntheticSource(8, options);
+}
 
 // Same initial weights on every call (rank 1's would be broadcast from rank 0 anyway).
 models::PoseNet TinyModel() {
@@ -105,48 +74,21 @@ TrainerOptions Options(const std::string& name, int batch_size, int64_t max_step
   return options;
 }
 
-// Runs body(group) on two threads joined as ranks 0 and 1; rethrows the first error.
-void OnTwoRanks(const std::function<void(std::shared_ptr<distributed::ProcessGroup>)>& body) {
-  const int port = distributed::FreeLocalPort();
-  std::exception_ptr errors[2];
-  std::vector<std::thread> threads;
-  for (int rank = 0; rank < 2; ++rank) {
-    threads.emplace_back([&, rank] {
-      try {
-        distributed::LaunchEnv env;
-        env.distributed = true;
-        env.rank = rank;
-        env.world_size = 2;
-        env.local_rank = rank;
-        env.local_world_size = 2;
-        env.master_port = port;
-        distributed::GroupOptions options;
-        options.timeout_s = 60;
-        body(distributed::ProcessGroup::Connect(env, options, torch::kCPU));
-      } catch (...) {
-        errors[rank] = std::current_exception();
-      }
-    });
-  }
-  for (std::thread& t : threads) t.join();
-  for (const std::exception_ptr& e : errors) {
-    if (e) std::rethrow_exception(e);
-  }
-}
-
 // Trains `options.max_steps` steps with two ranks of options.batch_size each; returns rank 0's
 // model and the report of each rank.
 models::PoseNet TrainOnTwoRanks(BatchSource& source,
                                 const TrainerOptions& options,
                                 std::array<TrainReport, 2>* reports) {
   std::array<models::PoseNet, 2> models{TinyModel(), TinyModel()};
-  OnTwoRanks([&](std::shared_ptr<distributed::ProcessGroup> group) {
-    const int rank = group->rank();
-    TrainerOptions mine = options;
-    mine.group = group;
-    Train(models[static_cast<size_t>(rank)], source, mine, nullptr,
-          &(*reports)[static_cast<size_t>(rank)]);
-  });
+  testing::OnTwoRanks(
+      [&](std::shared_ptr<distributed::ProcessGroup> group) {
+        const int rank = group->rank();
+        TrainerOptions mine = options;
+        mine.group = group;
+        Train(models[static_cast<size_t>(rank)], source, mine, nullptr,
+              &(*reports)[static_cast<size_t>(rank)]);
+      },
+      /*timeout_s=*/60);
   return models[0];
 }
 
@@ -188,7 +130,7 @@ double MaxChange(const models::PoseNet& trained) {
 // 2e-5 after three, 7e-5 after four), so the runs are compared after two steps.
 TEST(DataParallel, TwoRanksEndEqualToOneProcessOnTheSameGlobalBatches) {
   torch::set_num_threads(1);
-  SyntheticSource source(8);
+  SyntheticSource source = Source();
   models::PoseNet single = TinyModel();
   const int steps = 2;
   Train(single, source, Options("dp_single", 2, steps));
@@ -213,7 +155,7 @@ TEST(DataParallel, TwoRanksEndEqualToOneProcessOnTheSameGlobalBatches) {
 // steps without interruption.
 TEST(DataParallel, ResumingWithAnotherNumberOfProcessesContinuesTheSameRun) {
   torch::set_num_threads(1);
-  SyntheticSource source(8);
+  SyntheticSource source = Source();
   models::PoseNet uninterrupted = TinyModel();
   Train(uninterrupted, source, Options("dp_uninterrupted", 2, 2));
 

@@ -13,6 +13,8 @@
 #include <map>
 #include <thread>
 
+#include "tests/testing/two_ranks.h"
+
 namespace symfm6d::distributed {
 namespace {
 
@@ -67,36 +69,14 @@ TEST(LaunchEnv, BadValuesNameTheVariable) {
             std::string::npos);
 }
 
-// Runs body(rank, group) on two threads joined as ranks 0 and 1; rethrows the first error (rank
-// 0's before rank 1's).
+// Runs body(rank, group) on two ranks (testing::OnTwoRanks), then a barrier.
 void OnTwoRanks(const std::function<void(int, ProcessGroup&)>& body, double timeout_s = 30) {
-  const int port = FreeLocalPort();
-  std::exception_ptr errors[2];
-  std::vector<std::thread> threads;
-  for (int rank = 0; rank < 2; ++rank) {
-    threads.emplace_back([&, rank] {
-      try {
-        LaunchEnv env;
-        env.distributed = true;
-        env.rank = rank;
-        env.world_size = 2;
-        env.local_rank = rank;
-        env.local_world_size = 2;
-        env.master_port = port;
-        GroupOptions options;
-        options.timeout_s = timeout_s;
-        std::shared_ptr<ProcessGroup> group = ProcessGroup::Connect(env, options, torch::kCPU);
-        body(rank, *group);
+  testing::OnTwoRanks(
+      [&](std::shared_ptr<ProcessGroup> group) {
+        body(group->rank(), *group);
         group->Barrier();
-      } catch (...) {
-        errors[rank] = std::current_exception();
-      }
-    });
-  }
-  for (std::thread& t : threads) t.join();
-  for (const std::exception_ptr& e : errors) {
-    if (e) std::rethrow_exception(e);
-  }
+      },
+      timeout_s);
 }
 
 TEST(ProcessGroup, AllReduceBroadcastAndStringsBetweenTwoRanks) {

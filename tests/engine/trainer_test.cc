@@ -1,13 +1,13 @@
 #include "symfm6d/engine/trainer.h"
 
 #include "symfm6d/core/check.h"
-#include "symfm6d/core/random.h"
 
 #include <gtest/gtest.h>
 
 #include <filesystem>
 #include <fstream>
 
+#include "tests/testing/synthetic_source.h"
 #include <unistd.h>
 
 namespace symfm6d::engine {
@@ -15,50 +15,8 @@ namespace {
 
 namespace fs = std::filesystem;
 
-// Synthetic two-view samples of a plane with a box-shaped labelled region; sample 3 of every
-// epoch is unusable (nullopt) when `with_bad` is set; targets are NaN when `nan_targets`.
-class SyntheticSource : public BatchSource {
- public:
-  SyntheticSource(int64_t size, bool with_bad = false, bool nan_targets = false)
-      : size_(size), with_bad_(with_bad), nan_targets_(nan_targets) {}
-  int64_t size() const override { return size_; }
-  std::optional<data::Batch> Get(int64_t epoch, int64_t index) override {
-    if (with_bad_ && index == 3) return std::nullopt;
-    std::mt19937_64 rng(
-        core::DeriveSeed(static_cast<uint64_t>(epoch), static_cast<uint64_t>(index)));
-    std::vector<preprocess::ViewInput> views;
-    for (int v = 0; v < 2; ++v) {
-      preprocess::ViewInput view;
-      view.camera = {70.0, 70.0, 31.5, 23.5, 64, 48};
-      const Eigen::Matrix3d down = Eigen::Vector3d(1, -1, -1).asDiagonal();
-      view.world_from_cam = geometry::Rigid3d(
-          Eigen::AngleAxisd(0.4 * v, Eigen::Vector3d::UnitZ()).toRotationMatrix() * down,
-          Eigen::Vector3d(0.05 * v, 0.01 * index, 0.7 + 0.05 * v));
-      view.depth = cv::Mat(48, 64, CV_32F, cv::Scalar(static_cast<float>(0.7 + 0.05 * v)));
-      view.rgb = cv::Mat(48, 64, CV_8UC3, cv::Scalar(10 * index, 100, 200));
-      view.object_index = cv::Mat(48, 64, CV_32S, cv::Scalar(-1));
-      view.object_index(cv::Rect(20, 10, 20, 20)).setTo(0);
-      views.push_back(view);
-    }
-    preprocess::ObjectTarget object;
-    object.class_id = 3;
-    object.cam0_from_obj =
-        geometry::Rigid3d(Eigen::Matrix3d::Identity(), Eigen::Vector3d(0, 0, 0.7));
-    object.keypoints_in_obj = 0.03 * Eigen::Matrix3Xd::Identity(3, 8);
-    preprocess::SampleOptions options;
-    options.sampling.points_per_view = 1024;
-    std::optional<preprocess::Sample> sample =
-        preprocess::BuildSample(views, {object}, options, rng);
-    SYMFM6D_CHECK(sample.has_value(), "synthetic sample failed");
-    data::Batch batch = data::ToBatch(*sample);
-    if (nan_targets_) batch.targets.sym_kp_offsets.fill_(NAN);
-    return batch;
-  }
-
- private:
-  int64_t size_;
-  bool with_bad_, nan_targets_;
-};
+using testing::SyntheticSource;
+using testing::SyntheticSourceOptions;
 
 models::PoseNet TinyModel() {
   torch::manual_seed(0);
@@ -136,7 +94,9 @@ TEST(Train, ResumingAnInterruptedRunGivesTheSameParameters) {
 
 TEST(Train, UnusableSamplesAreSkippedAndCounted) {
   models::PoseNet model = TinyModel();
-  SyntheticSource source(4, /*with_bad=*/true);
+  SyntheticSourceOptions with_bad;
+  with_bad.bad_index = 3;
+  SyntheticSource source(4, with_bad);
   TrainerOptions options = Options(::testing::TempDir() + "/train_skip");
   options.epochs = 1;
   const std::vector<EpochSummary> summaries = Train(model, source, options);
@@ -145,7 +105,9 @@ TEST(Train, UnusableSamplesAreSkippedAndCounted) {
 
 TEST(Train, ANanLossStopsWithAMessageAndKeepsTheLastCheckpoint) {
   models::PoseNet model = TinyModel();
-  SyntheticSource good(2), bad(2, false, /*nan_targets=*/true);
+  SyntheticSourceOptions nan_targets;
+  nan_targets.nan_targets = true;
+  SyntheticSource good(2), bad(2, nan_targets);
   TrainerOptions options = Options(::testing::TempDir() + "/train_nan");
   options.epochs = 1;
   Train(model, good, options);
