@@ -15,9 +15,8 @@
 #include <map>
 #include <thread>
 
-#include "tests/testing/synthetic_source.h"
+#include "tests/testing/training_fixtures.h"
 #include "tests/testing/two_ranks.h"
-#include <unistd.h>
 
 namespace symfm6d::engine {
 namespace {
@@ -25,6 +24,10 @@ namespace {
 namespace fs = std::filesystem;
 
 using testing::SyntheticSource;
+
+// The tiny network without dropout (its masks are per process); the same weights on every call
+// (rank 1's would be broadcast from rank 0 anyway).
+models::PoseNet Model() { return testing::TinyModel(/*dropout=*/false); }
 
 // Random relief, a moving box, 2048 points per view (rounding-level agreement needs batch norm
 // over enough values).
@@ -37,26 +40,8 @@ SyntheticSource Source() {
   return SyntheticSource(8, options);
 }
 
-// Same initial weights on every call (rank 1's would be broadcast from rank 0 anyway).
-models::PoseNet TinyModel() {
-  torch::manual_seed(0);
-  models::ModelOptions options;
-  options.resnet_depth(18).randla_widths({8, 16, 32, 64}).head_width(16);
-  options.psp_dropout(0.0).up_dropout(0.0);
-  return models::CreateModel("symfm6d", options);
-}
-
-struct RunDirs {
-  std::vector<std::string> dirs;
-  ~RunDirs() {
-    for (const std::string& d : dirs) fs::remove_all(d);
-  }
-};
-RunDirs g_run_dirs;
-
 TrainerOptions Options(const std::string& name, int batch_size, int64_t max_steps) {
-  const std::string run_dir = ::testing::TempDir() + "/" + name + "." + std::to_string(::getpid());
-  g_run_dirs.dirs.push_back(run_dir);
+  const std::string run_dir = testing::TestRunDir(name);
   TrainerOptions options;
   options.epochs = 1;
   options.batch_size = batch_size;
@@ -79,7 +64,7 @@ TrainerOptions Options(const std::string& name, int batch_size, int64_t max_step
 models::PoseNet TrainOnTwoRanks(BatchSource& source,
                                 const TrainerOptions& options,
                                 std::array<TrainReport, 2>* reports) {
-  std::array<models::PoseNet, 2> models{TinyModel(), TinyModel()};
+  std::array<models::PoseNet, 2> models{Model(), Model()};
   testing::OnTwoRanks(
       [&](std::shared_ptr<distributed::ProcessGroup> group) {
         const int rank = group->rank();
@@ -116,7 +101,7 @@ double MaxDifference(const models::PoseNet& a, const models::PoseNet& b) {
 
 // How far training moved the parameters (so that "equal within 1e-5" means something).
 double MaxChange(const models::PoseNet& trained) {
-  const models::PoseNet initial = TinyModel();
+  const models::PoseNet initial = Model();
   double change = 0;
   const auto ip = initial->named_parameters();
   for (const auto& p : trained->named_parameters()) {
@@ -131,7 +116,7 @@ double MaxChange(const models::PoseNet& trained) {
 TEST(DataParallel, TwoRanksEndEqualToOneProcessOnTheSameGlobalBatches) {
   torch::set_num_threads(1);
   SyntheticSource source = Source();
-  models::PoseNet single = TinyModel();
+  models::PoseNet single = Model();
   const int steps = 2;
   Train(single, source, Options("dp_single", 2, steps));
 
@@ -156,7 +141,7 @@ TEST(DataParallel, TwoRanksEndEqualToOneProcessOnTheSameGlobalBatches) {
 TEST(DataParallel, ResumingWithAnotherNumberOfProcessesContinuesTheSameRun) {
   torch::set_num_threads(1);
   SyntheticSource source = Source();
-  models::PoseNet uninterrupted = TinyModel();
+  models::PoseNet uninterrupted = Model();
   Train(uninterrupted, source, Options("dp_uninterrupted", 2, 2));
 
   std::array<TrainReport, 2> reports;
@@ -168,7 +153,7 @@ TEST(DataParallel, ResumingWithAnotherNumberOfProcessesContinuesTheSameRun) {
     second.batch_size = 2;
     second.max_steps = 2;
     second.resume = true;
-    models::PoseNet resumed = TinyModel();
+    models::PoseNet resumed = Model();
     TrainReport report;
     Train(resumed, source, second, nullptr, &report);
     EXPECT_EQ(report.steps, 1);
@@ -179,7 +164,7 @@ TEST(DataParallel, ResumingWithAnotherNumberOfProcessesContinuesTheSameRun) {
   {
     // One process, then two.
     TrainerOptions first = Options("dp_one_then_two", 2, 1);
-    models::PoseNet model = TinyModel();
+    models::PoseNet model = Model();
     Train(model, source, first);
     TrainerOptions second = first;
     second.batch_size = 1;

@@ -7,8 +7,7 @@
 #include <filesystem>
 #include <fstream>
 
-#include "tests/testing/synthetic_source.h"
-#include <unistd.h>
+#include "tests/testing/training_fixtures.h"
 
 namespace symfm6d::engine {
 namespace {
@@ -17,29 +16,10 @@ namespace fs = std::filesystem;
 
 using testing::SyntheticSource;
 using testing::SyntheticSourceOptions;
+using testing::TinyModel;
 
-models::PoseNet TinyModel() {
-  torch::manual_seed(0);
-  models::ModelOptions options;
-  options.resnet_depth(18).randla_widths({8, 16, 32, 64}).head_width(16);
-  return models::CreateModel("symfm6d", options);
-}
-
-// Every run directory of these tests is removed when the test binary exits (checkpoints of the
-// tiny network with its Adam state are about 250 MB each).
-struct RunDirs {
-  std::vector<std::string> dirs;
-  ~RunDirs() {
-    for (const std::string& d : dirs) fs::remove_all(d);
-  }
-};
-RunDirs g_run_dirs;
-
-// `name` with this process's id, so that concurrent runs of the suite (a Release and a sanitizer
-// build, say) never share a run directory.
 TrainerOptions Options(const std::string& name) {
-  const std::string run_dir = name + "." + std::to_string(::getpid());
-  g_run_dirs.dirs.push_back(run_dir);
+  const std::string run_dir = testing::TestRunDir(name);
   TrainerOptions options;
   options.epochs = 2;
   options.batch_size = 2;

@@ -1,16 +1,23 @@
-// A BatchSource of synthetic two-view samples for the training tests: a plane seen by two
-// cameras with a labelled box-shaped region (class 3, 8 keypoints); the randomness of every
-// sample comes from (epoch, index) alone, so that any process or thread reads the same sample.
+// Fixtures of the training tests: a BatchSource of synthetic two-view samples (a plane seen by
+// two cameras with a labelled box-shaped region, class 3, 8 keypoints; the randomness of every
+// sample comes from (epoch, index) alone, so that any process or thread reads the same sample),
+// a tiny network, and run directories removed when the test binary exits.
 #pragma once
 
 #include "symfm6d/core/check.h"
 #include "symfm6d/core/random.h"
 #include "symfm6d/engine/trainer.h"
 
+#include <gtest/gtest.h>
+
 #include <cmath>
+#include <filesystem>
 #include <optional>
 #include <random>
+#include <string>
 #include <vector>
+
+#include <unistd.h>
 
 namespace symfm6d::testing {
 
@@ -77,5 +84,30 @@ class SyntheticSource : public engine::BatchSource {
   int64_t size_;
   SyntheticSourceOptions options_;
 };
+
+/// The same tiny network (ResNet-18, RandLA widths 8-64, heads 16) on every call; without
+/// dropout when `dropout` is false (its masks are per process).
+inline models::PoseNet TinyModel(bool dropout = true) {
+  torch::manual_seed(0);
+  models::ModelOptions options;
+  options.resnet_depth(18).randla_widths({8, 16, 32, 64}).head_width(16);
+  if (!dropout) options.psp_dropout(0.0).up_dropout(0.0);
+  return models::CreateModel("symfm6d", options);
+}
+
+/// A run directory `name`.PID under the test temporary folder (concurrent runs of the suite, a
+/// Release and a sanitizer build say, never share one), removed when the test binary exits
+/// (checkpoints of the tiny network with its Adam state are about 250 MB each).
+inline std::string TestRunDir(const std::string& name) {
+  struct Dirs {
+    std::vector<std::string> dirs;
+    ~Dirs() {
+      for (const std::string& d : dirs) std::filesystem::remove_all(d);
+    }
+  };
+  static Dirs dirs;
+  dirs.dirs.push_back(::testing::TempDir() + "/" + name + "." + std::to_string(::getpid()));
+  return dirs.dirs.back();
+}
 
 }  // namespace symfm6d::testing
