@@ -3,6 +3,7 @@
 #include "symfm6d/core/check.h"
 
 #include <algorithm>
+#include <cstdio>
 
 namespace symfm6d::core {
 
@@ -41,6 +42,12 @@ std::vector<std::string> SplitList(const std::string& text, char separator) {
     start = end + 1;
   }
   return parts;
+}
+
+std::string FormatInt(const char* format, int value) {
+  char text[256];
+  std::snprintf(text, sizeof(text), format, value);
+  return text;
 }
 
 }  // namespace symfm6d::core

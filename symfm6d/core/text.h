@@ -1,4 +1,4 @@
-// Small text helpers for configuration errors.
+// Small text helpers: configuration errors, lists, numbered names.
 #pragma once
 
 #include <string>
@@ -14,5 +14,9 @@ std::string NearestKey(const std::string& key, const std::vector<std::string>& v
 
 /// Splits "1,2, 3" at `separator`, trimming spaces; empty parts are dropped.
 std::vector<std::string> SplitList(const std::string& text, char separator = ',');
+
+/// `format` with one int conversion filled in, e.g. FormatInt("frame%04d.jpg", 7) ==
+/// "frame0007.jpg" (file and folder names of the dataset layouts; at most 255 characters).
+std::string FormatInt(const char* format, int value);
 
 }  // namespace symfm6d::core

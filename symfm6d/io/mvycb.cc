@@ -1,6 +1,7 @@
 #include "symfm6d/io/mvycb.h"
 
 #include "symfm6d/core/check.h"
+#include "symfm6d/core/text.h"
 #include "symfm6d/geometry/depth.h"
 #include "symfm6d/io/image_io.h"
 #include "symfm6d/io/text_io.h"
@@ -16,12 +17,6 @@ namespace symfm6d::io {
 namespace {
 
 namespace fs = std::filesystem;
-
-std::string Formatted(const char* format, int value) {
-  char text[64];
-  std::snprintf(text, sizeof(text), format, value);
-  return text;
-}
 
 std::string KeyWhat(const std::string& path, const std::string& key) {
   return "pose file '" + path + "' key '" + key + "'";
@@ -184,20 +179,23 @@ MvYcbDataset::MvYcbDataset(std::string root) : root_(std::move(root)) {
 }
 
 std::string MvYcbDataset::SequenceDir(int sequence) const {
-  return (fs::path(root_) / "data" / Formatted("sequence%09d", sequence)).string();
+  return (fs::path(root_) / "data" / core::FormatInt("sequence%09d", sequence)).string();
 }
 std::string MvYcbDataset::ColorPath(int sequence, int frame) const {
-  return (fs::path(SequenceDir(sequence)) / "images" / Formatted("frame%04d.jpg", frame)).string();
+  return (fs::path(SequenceDir(sequence)) / "images" / core::FormatInt("frame%04d.jpg", frame))
+      .string();
 }
 std::string MvYcbDataset::DepthPath(int sequence, int frame) const {
-  return (fs::path(SequenceDir(sequence)) / "depth" / Formatted("depth%04d.png", frame)).string();
+  return (fs::path(SequenceDir(sequence)) / "depth" / core::FormatInt("depth%04d.png", frame))
+      .string();
 }
 std::string MvYcbDataset::SegmentPath(int sequence, int frame) const {
-  return (fs::path(SequenceDir(sequence)) / "segment" / Formatted("segment%04d.png", frame))
+  return (fs::path(SequenceDir(sequence)) / "segment" / core::FormatInt("segment%04d.png", frame))
       .string();
 }
 std::string MvYcbDataset::PosePath(int sequence, int frame) const {
-  return (fs::path(SequenceDir(sequence)) / "poses" / Formatted("pose%04d.yaml", frame)).string();
+  return (fs::path(SequenceDir(sequence)) / "poses" / core::FormatInt("pose%04d.yaml", frame))
+      .string();
 }
 
 MvYcbFrame MvYcbDataset::ReadFrame(int sequence, int frame) const {

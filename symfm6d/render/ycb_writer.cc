@@ -2,6 +2,7 @@
 
 #include "symfm6d/core/check.h"
 #include "symfm6d/core/file_io.h"
+#include "symfm6d/core/text.h"
 #include "symfm6d/io/bop.h"
 #include "symfm6d/io/mvycb.h"
 #include "symfm6d/io/ycb.h"
@@ -22,12 +23,6 @@ namespace symfm6d::render {
 namespace {
 
 namespace fs = std::filesystem;
-
-std::string Formatted(const char* format, int value) {
-  char text[64];
-  std::snprintf(text, sizeof(text), format, value);
-  return text;
-}
 
 std::string PointsText(const Eigen::Matrix3Xd& points) {
   std::ostringstream text;
@@ -131,7 +126,7 @@ std::vector<std::string> ClassNamesById(const std::vector<CatalogueObject>& cata
   }
   std::vector<std::string> names(static_cast<size_t>(max_id));
   for (int id = 1; id <= max_id; ++id)
-    names[static_cast<size_t>(id - 1)] = Formatted("unused_%03d", id);
+    names[static_cast<size_t>(id - 1)] = core::FormatInt("unused_%03d", id);
   for (const CatalogueObject& object : catalogue) {
     SYMFM6D_CHECK(!object.name.empty() && object.name.find_first_of(" /\\\n") == std::string::npos,
                   "catalogue object ", object.obj_id, ": name '", object.name,
@@ -175,11 +170,11 @@ void WriteYcbDatasetFiles(const std::string& root,
 }
 
 std::string YcbVideoDir(const std::string& root, int video) {
-  return (fs::path(root) / "data" / Formatted("%04d", video)).string();
+  return (fs::path(root) / "data" / core::FormatInt("%04d", video)).string();
 }
 
 std::vector<std::string> YcbVideoItems(const std::string& root, int video) {
-  return io::ListYcbFolderItems(root, Formatted("data/%04d", video));
+  return io::ListYcbFolderItems(root, core::FormatInt("data/%04d", video));
 }
 
 cv::Mat ClassLabelImage(const SceneView& view) {
@@ -213,7 +208,8 @@ void WriteYcbVideo(const std::string& root,
   int64_t valid = 0, lost = 0;
   for (size_t im = 0; im < scene.views.size(); ++im) {
     const SceneView& view = scene.views[im];
-    const std::string prefix = (temp_dir / Formatted("%06d", static_cast<int>(im) + 1)).string();
+    const std::string prefix =
+        (temp_dir / core::FormatInt("%06d", static_cast<int>(im) + 1)).string();
     WriteRgbImage(prefix + "-color.png", view.rgb, options.png_compression, 0);
     WriteImage(prefix + "-depth.png",
                DepthToUint16(view.depth, options.factor_depth, nullptr, &valid, &lost),
@@ -274,7 +270,7 @@ void WriteMvYcbDatasetFiles(const std::string& root,
 }
 
 std::string MvYcbSequenceDir(const std::string& root, int sequence) {
-  return (fs::path(root) / "data" / Formatted("sequence%09d", sequence)).string();
+  return (fs::path(root) / "data" / core::FormatInt("sequence%09d", sequence)).string();
 }
 
 double WriteMvYcbSequence(const std::string& root,
@@ -307,12 +303,12 @@ double WriteMvYcbSequence(const std::string& root,
     const SceneView& view = scene.views[im];
     const geometry::PinholeCamera& camera = view.camera;
     const int frame = io::kMvYcbFirstFrame + static_cast<int>(im);
-    WriteRgbImage((temp_dir / "images" / Formatted("frame%04d.jpg", frame)).string(), view.rgb, -1,
-                  options.jpeg_quality);
-    WriteImage((temp_dir / "depth" / Formatted("depth%04d.png", frame)).string(),
+    WriteRgbImage((temp_dir / "images" / core::FormatInt("frame%04d.jpg", frame)).string(),
+                  view.rgb, -1, options.jpeg_quality);
+    WriteImage((temp_dir / "depth" / core::FormatInt("depth%04d.png", frame)).string(),
                DepthToUint16(view.depth, io::kMvYcbDepthUnitsPerMetre, &camera, &valid, &lost),
                options.png_compression);
-    WriteImage((temp_dir / "segment" / Formatted("segment%04d.png", frame)).string(),
+    WriteImage((temp_dir / "segment" / core::FormatInt("segment%04d.png", frame)).string(),
                ClassLabelImage(view), options.png_compression);
     // `cam`: Blender camera → world = world_from_cam with columns 1 and 2 negated.
     Eigen::Matrix4d cam = view.annotated_cam_from_world.Inverse().ToMatrix4();
@@ -326,7 +322,7 @@ double WriteMvYcbSequence(const std::string& root,
                     " is not in the catalogue");
       Eigen::Matrix4d matrix = object.cam_from_obj.ToMatrix4();
       matrix.row(1) *= -1.0;  // The reader negates row 1 back.
-      yaml += name->second + Formatted(".%03d", instance_of_id[object.obj_id]++) + ":\n";
+      yaml += name->second + core::FormatInt(".%03d", instance_of_id[object.obj_id]++) + ":\n";
       yaml += "  in_frame: " + std::string(object.info.px_count_visib > 0 ? "true" : "false") +
               "\n  matrix:\n";
       std::string rows = YamlMatrix(matrix);
@@ -335,7 +331,8 @@ double WriteMvYcbSequence(const std::string& root,
       for (std::string line; std::getline(lines, line);) indented += "  " + line + "\n";
       yaml += indented;
     }
-    core::WriteFileAtomic((temp_dir / "poses" / Formatted("pose%04d.yaml", frame)).string(), yaml);
+    core::WriteFileAtomic((temp_dir / "poses" / core::FormatInt("pose%04d.yaml", frame)).string(),
+                          yaml);
   }
   CommitSceneTemporary(temp_dir.string(), final_dir);
   return valid > 0 ? static_cast<double>(lost) / static_cast<double>(valid) : 0.0;

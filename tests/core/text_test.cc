@@ -29,5 +29,11 @@ TEST(SplitList, TrimsAndDropsEmptyParts) {
   EXPECT_EQ(SplitList("x=1;y=2", ';'), (std::vector<std::string>{"x=1", "y=2"}));
 }
 
+TEST(FormatInt, FillsTheNumberOfDatasetNames) {
+  EXPECT_EQ(FormatInt("frame%04d.jpg", 7), "frame0007.jpg");
+  EXPECT_EQ(FormatInt("sequence%09d", 123456), "sequence000123456");
+  EXPECT_EQ(FormatInt("%06d", -3), "-00003");
+}
+
 }  // namespace
 }  // namespace symfm6d::core
