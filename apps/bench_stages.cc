@@ -7,6 +7,7 @@
 #include "symfm6d/data/dataset.h"
 #include "symfm6d/geometry/synthetic.h"
 #include "symfm6d/geometry/voting.h"
+#include "symfm6d/io/image_io.h"
 #include "symfm6d/io/plot.h"
 #include "symfm6d/losses/losses.h"
 #include "symfm6d/render/bop_writer.h"
@@ -14,7 +15,6 @@
 
 #include <nlohmann/json.hpp>
 #include <opencv2/core.hpp>
-#include <opencv2/imgcodecs.hpp>
 
 #include <algorithm>
 #include <chrono>
@@ -363,11 +363,8 @@ void RunCurves(const CurvesOptions& o) {
   summary["fits"] = fits;
   WriteFileAtomic((out / "curves.json").string(), summary.dump(2) + "\n");
   for (const std::string sweep : {"views", "points"}) {
-    std::vector<uchar> png;
-    SYMFM6D_CHECK(cv::imencode(".png", CurvePanels(curve, sweep, stages, labels, fits), png),
-                  "could not encode curves_", sweep, ".png");
-    WriteFileAtomic((out / ("curves_" + sweep + ".png")).string(),
-                    std::string(png.begin(), png.end()));
+    io::WriteImageAtomic((out / ("curves_" + sweep + ".png")).string(),
+                         CurvePanels(curve, sweep, stages, labels, fits));
   }
   std::printf(
       "cost curves (%s) in %s\n\n| sweep | stage | time exponent | t(max)/t(min) | size "

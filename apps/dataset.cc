@@ -21,8 +21,8 @@
 #include "symfm6d/engine/visualize.h"
 #include "symfm6d/io/bop.h"
 #include "symfm6d/io/dataset_format.h"
+#include "symfm6d/io/image_io.h"
 
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include <algorithm>
@@ -313,9 +313,7 @@ void RunShow(const CommonFlags& common, const DatasetFlags& flags) {
   }
   cv::Mat sheet;
   cv::hconcat(tiles, sheet);
-  std::vector<uchar> png;
-  SYMFM6D_CHECK(cv::imencode(".png", sheet, png), "cannot encode '", flags.out, "'");
-  WriteFileAtomic(flags.out, std::string(png.begin(), png.end()));
+  io::WriteImageAtomic(flags.out, sheet);
   std::printf("scene %d images %s: %zu objects, %d points per view; wrote %s\n", flags.scene,
               flags.images.c_str(), objects.size(), n, flags.out.c_str());
 }

@@ -21,11 +21,11 @@
 #include "symfm6d/eval/report.h"
 #include "symfm6d/io/bop.h"
 #include "symfm6d/io/bop_results.h"
+#include "symfm6d/io/image_io.h"
 #include "symfm6d/io/plot.h"
 #include "symfm6d/tensor/tensor.h"
 
 #include <nlohmann/json.hpp>
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <torch/torch.h>
 
@@ -131,9 +131,7 @@ void WriteOverlay(const std::string& path,
   }
   cv::Mat sheet;
   cv::hconcat(tiles, sheet);
-  std::vector<uchar> png;
-  SYMFM6D_CHECK(cv::imencode(".png", sheet, png), "cannot encode '", path, "'");
-  WriteFileAtomic(path, std::string(png.begin(), png.end()));
+  io::WriteImageAtomic(path, sheet);
 }
 
 void RunModelEval(const CommonFlags& common, const EvalFlags& flags) {

@@ -25,7 +25,6 @@
 #include "symfm6d/tensor/tensor.h"
 
 #include <nlohmann/json.hpp>
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <torch/torch.h>
 
@@ -263,10 +262,7 @@ void RunInfer(const CommonFlags& common, const InferFlags& flags) {
                        &m.keypoints_in_obj, false});
     }
     const cv::Mat bgr = engine::RenderOverlay(views[v].rgb, views[v].camera, drawn);
-    std::vector<uchar> png;
-    cv::imencode(".png", bgr, png);
-    WriteFileAtomic(flags.out + "/overlay_" + std::to_string(v) + ".png",
-                    std::string(png.begin(), png.end()));
+    io::WriteImageAtomic(flags.out + "/overlay_" + std::to_string(v) + ".png", bgr);
   }
   if (flags.ply) WritePly(flags.out + "/scene.ply", *sample, poses, models);
   std::printf(

@@ -2,10 +2,10 @@
 
 #include "symfm6d/core/check.h"
 #include "symfm6d/core/file_io.h"
+#include "symfm6d/io/image_io.h"
 #include "symfm6d/io/plot.h"
 
 #include <nlohmann/json.hpp>
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include <fstream>
@@ -153,9 +153,7 @@ std::string WriteTrainingCurves(const std::string& run_dir) {
     cv::vconcat(top, io::RenderLinePlot(metric), sheet);
   }
   const std::string out = run_dir + "/curves.png";
-  std::vector<uchar> png;
-  SYMFM6D_CHECK(cv::imencode(".png", sheet, png), "cannot encode '", out, "'");
-  core::WriteFileAtomic(out, std::string(png.begin(), png.end()));
+  io::WriteImageAtomic(out, sheet);
   return out;
 }
 

@@ -1,6 +1,7 @@
 #include "symfm6d/io/image_io.h"
 
 #include "symfm6d/core/check.h"
+#include "symfm6d/core/file_io.h"
 
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -209,6 +210,26 @@ void CheckSameSize(const std::vector<NamedImage>& images, int width, int height)
                     image.cols, "x", image.rows, " but the camera is ", width, "x", height);
     }
   }
+}
+
+void WriteImageAtomic(const std::string& path, const cv::Mat& image) {
+  SYMFM6D_CHECK(!image.empty(), path, ": cannot write an empty image");
+  const std::filesystem::path parent = std::filesystem::path(path).parent_path();
+  if (!parent.empty()) {
+    std::error_code error;
+    std::filesystem::create_directories(parent, error);
+    SYMFM6D_CHECK(!error && std::filesystem::is_directory(parent), path,
+                  ": cannot create the folder '", parent.string(), "': ", error.message());
+  }
+  std::vector<uchar> bytes;
+  bool ok = false;
+  try {
+    ok = cv::imencode(std::filesystem::path(path).extension().string(), image, bytes);
+  } catch (const cv::Exception& e) {
+    SYMFM6D_THROW(path, ": cannot encode image (", e.what(), ")");
+  }
+  SYMFM6D_CHECK(ok, path, ": cannot encode image");
+  core::WriteFileAtomic(path, std::string(bytes.begin(), bytes.end()));
 }
 
 }  // namespace symfm6d::io

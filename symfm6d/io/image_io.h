@@ -1,5 +1,6 @@
 // Reading the images of a frame (colour, depth, labels) with errors that name the file and the
-// problem: a missing file, an empty, truncated or corrupt one, a wrong bit depth or channel count.
+// problem: a missing file, an empty, truncated or corrupt one, a wrong bit depth or channel count;
+// and writing an image atomically.
 #pragma once
 
 #include <opencv2/core.hpp>
@@ -8,6 +9,12 @@
 #include <vector>
 
 namespace symfm6d::io {
+
+/// Encodes `image` in the format of the path's extension (e.g. `.png`; OpenCV's BGR order) and
+/// writes it atomically (core::WriteFileAtomic: complete or not at all), creating the parent
+/// folders. Throws naming the file when the image is empty or cannot be encoded, or a folder or
+/// the write fails.
+void WriteImageAtomic(const std::string& path, const cv::Mat& image);
 
 /// The bytes of a whole file; throws core::Error naming the file when it is missing, not a regular
 /// file, unreadable or empty.

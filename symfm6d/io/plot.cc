@@ -2,14 +2,13 @@
 
 #include "symfm6d/core/check.h"
 #include "symfm6d/core/file_io.h"
+#include "symfm6d/io/image_io.h"
 
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
-#include <filesystem>
 #include <limits>
 
 namespace symfm6d::io {
@@ -364,22 +363,7 @@ void WritePlotPng(const std::string& path, const LinePlot& plot) {
   } catch (const core::Error& error) {
     SYMFM6D_THROW("cannot write plot '", path, "': ", error.what());
   }
-  const std::filesystem::path parent = std::filesystem::path(path).parent_path();
-  if (!parent.empty()) {
-    std::error_code error;
-    std::filesystem::create_directories(parent, error);
-    SYMFM6D_CHECK(!error && std::filesystem::is_directory(parent), "cannot write plot '", path,
-                  "': cannot create the folder '", parent.string(), "': ", error.message());
-  }
-  std::vector<uchar> png;
-  bool encoded = false;
-  try {
-    encoded = cv::imencode(".png", image, png);
-  } catch (const cv::Exception& error) {
-    SYMFM6D_THROW("cannot write plot '", path, "': PNG encoding failed: ", error.what());
-  }
-  SYMFM6D_CHECK(encoded, "cannot write plot '", path, "': PNG encoding failed");
-  core::WriteFileAtomic(path, std::string(png.begin(), png.end()));
+  WriteImageAtomic(path, image);
 }
 
 }  // namespace symfm6d::io

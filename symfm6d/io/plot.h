@@ -36,8 +36,8 @@ struct LinePlot {
 /// 200 × 150, y_min >= y_max, or a non-positive or non-finite y_min / y_max.
 cv::Mat RenderLinePlot(const LinePlot& plot);
 
-/// Renders `plot` and writes it as PNG to `path` atomically (cv::imencode, then
-/// core::WriteFileAtomic), creating the parent folders. Errors name the path.
+/// Renders `plot` and writes it as PNG to `path` atomically, creating the parent folders
+/// (WriteImageAtomic). Errors name the path.
 void WritePlotPng(const std::string& path, const LinePlot& plot);
 
 /// 8 distinct BGR colours (the first 8 of matplotlib's tab10, without its grey); series without a

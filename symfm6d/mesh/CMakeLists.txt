@@ -3,5 +3,5 @@
 symfm6d_add_library(symfm6d_mesh
   SOURCES mesh.cc mesh_io.cc builtin_objects.cc keypoints.cc symmetry_discovery.cc
           model_set.cc scanned_objects.cc
-  DEPS symfm6d_eval symfm6d_geometry assimp::assimp symfm6d::opencv
+  DEPS symfm6d_eval symfm6d_geometry symfm6d_io assimp::assimp symfm6d::opencv
        nlohmann_json::nlohmann_json)

@@ -296,19 +296,6 @@ std::string ObjText(const Mesh& mesh,
 
 }  // namespace
 
-void WriteImageAtomic(const std::string& path, const cv::Mat& image) {
-  SYMFM6D_CHECK(!image.empty(), path, ": cannot write an empty image");
-  std::vector<uchar> bytes;
-  bool ok = false;
-  try {
-    ok = cv::imencode(fs::path(path).extension().string(), image, bytes);
-  } catch (const cv::Exception& e) {
-    SYMFM6D_THROW(path, ": cannot encode image (", e.what(), ")");
-  }
-  SYMFM6D_CHECK(ok, path, ": cannot encode image");
-  WriteFileAtomic(path, std::string(bytes.begin(), bytes.end()));
-}
-
 Mesh ReadMesh(const std::string& path, double unit_scale) {
   SYMFM6D_CHECK(std::isfinite(unit_scale) && unit_scale > 0, path,
                 ": unit_scale must be positive, got ", unit_scale);

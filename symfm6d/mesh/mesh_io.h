@@ -15,6 +15,7 @@
 #pragma once
 
 #include "symfm6d/core/file_io.h"
+#include "symfm6d/io/image_io.h"
 #include "symfm6d/mesh/mesh.h"
 
 #include <string>
@@ -54,7 +55,7 @@ void WriteBopPly(const Mesh& mesh, const std::string& path);
 /// Writes `content` to `path` atomically (core/file_io.h).
 using core::WriteFileAtomic;
 
-/// Writes an image (format from the extension, e.g. `.png`) atomically. Throws naming the file.
-void WriteImageAtomic(const std::string& path, const cv::Mat& image);
+/// Writes an image atomically (io/image_io.h).
+using io::WriteImageAtomic;
 
 }  // namespace symfm6d::mesh

@@ -171,6 +171,26 @@ TEST(ReadMaskPng, NonZeroBecomes255) {
   EXPECT_EQ(read.at<uint8_t>(1, 1), 0);
 }
 
+TEST(WriteImageAtomic, CreatesFoldersAndLeavesNothingHalfWritten) {
+  const std::string dir = TestDir();
+  const std::string path = Join(dir, "a/b/sheet.png");
+  cv::Mat bgr(3, 4, CV_8UC3, cv::Scalar(1, 2, 3));
+  WriteImageAtomic(path, bgr);
+  const cv::Mat rgb = ReadColor(path);
+  ASSERT_EQ(rgb.size(), bgr.size());
+  EXPECT_EQ(rgb.at<cv::Vec3b>(1, 2), cv::Vec3b(3, 2, 1));
+  EXPECT_FALSE(std::filesystem::exists(path + ".tmp"));
+  ExpectErrorWith([&] { WriteImageAtomic(Join(dir, "empty.png"), cv::Mat()); },
+                  {"empty.png", "empty image"});
+  ExpectErrorWith([&] { WriteImageAtomic(Join(dir, "sheet.nope"), bgr); },
+                  {"sheet.nope", "cannot encode"});
+  WriteText(Join(dir, "file"), "x");  // A file where a folder would go.
+  ExpectErrorWith([&] { WriteImageAtomic(Join(dir, "file/x.png"), bgr); },
+                  {"x.png", "cannot create the folder"});
+  EXPECT_FALSE(std::filesystem::exists(Join(dir, "empty.png")));
+  EXPECT_FALSE(std::filesystem::exists(Join(dir, "sheet.nope")));
+}
+
 TEST(CheckSameSize, NamesBothFiles) {
   const cv::Mat a(480, 640, CV_8UC3), b(480, 640, CV_32F), c(240, 320, CV_8U);
   EXPECT_NO_THROW(CheckSameSize({{"a.png", &a}, {"b.png", &b}}, 640, 480));
