@@ -5,16 +5,19 @@
 #include <gtest/gtest.h>
 #include <torch/torch.h>
 
+#include <optional>
+
 namespace symfm6d::tensor {
 namespace {
 
 namespace nn = torch::nn;
 
-const OpStats* Find(const std::vector<OpStats>& stats, const std::string& name) {
+// The entry of `name`, by value (Stats() returns a fresh vector).
+std::optional<OpStats> Find(const std::vector<OpStats>& stats, const std::string& name) {
   for (const OpStats& s : stats) {
-    if (s.name == name) return &s;
+    if (s.name == name) return s;
   }
-  return nullptr;
+  return std::nullopt;
 }
 
 TEST(OpRecorder, OneConvLayerCountsCinCoutK2HW) {
@@ -25,8 +28,8 @@ TEST(OpRecorder, OneConvLayerCountsCinCoutK2HW) {
   conv->forward(x);
   // N · C_in · C_out · k² · H · W (padding 1 keeps 10×12).
   EXPECT_EQ(recorder.macs(), 2 * 3 * 8 * 9 * 10 * 12);
-  const OpStats* stats = Find(recorder.Stats(), "aten::convolution");
-  ASSERT_NE(stats, nullptr);
+  const std::optional<OpStats> stats = Find(recorder.Stats(), "aten::convolution");
+  ASSERT_TRUE(stats.has_value());
   EXPECT_EQ(stats->calls, 1);
   EXPECT_EQ(stats->macs, recorder.macs());
 }
@@ -101,8 +104,8 @@ TEST(OpRecorder, TimesOpsAndRefusesASecondRecorder) {
   EXPECT_THROW(OpRecorder second, core::Error);
   const torch::Tensor a = torch::randn({256, 256});
   for (int i = 0; i < 3; ++i) torch::mm(a, a);
-  const OpStats* mm = Find(recorder.Stats(), "aten::mm");
-  ASSERT_NE(mm, nullptr);
+  const std::optional<OpStats> mm = Find(recorder.Stats(), "aten::mm");
+  ASSERT_TRUE(mm.has_value());
   EXPECT_EQ(mm->calls, 3);
   EXPECT_GT(mm->total_ms, 0.0);
   EXPECT_LE(mm->self_ms, mm->total_ms + 1e-9);
