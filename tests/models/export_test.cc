@@ -108,9 +108,10 @@ TEST(Export, TracedModuleSharesTheParameterTensors) {
   PoseNet net = TinyModel("symfm6d");
   const torch::jit::Module traced = TraceModel(net, RandomModelInput(1, 2, 16, 16, 256));
   int64_t shared = 0, params = 0;
+  const auto sources = net->named_parameters();  // find() points into this dictionary.
   for (const auto& item : traced.named_parameters()) {
     ++params;
-    const torch::Tensor* source = net->named_parameters().find(item.name);
+    const torch::Tensor* source = sources.find(item.name);
     ASSERT_NE(source, nullptr) << item.name;
     EXPECT_TRUE(source->is_same(item.value)) << item.name;
     shared += source->is_same(item.value) ? 1 : 0;
