@@ -252,7 +252,8 @@ TEST(Pipeline, KilledTrainingResumesToTheSameResult) {
   ASSERT_EQ(fscanf(pipe, "%d", &pid), 1);
   pclose(pipe);
   const fs::path metrics = fs::path(killed) / "metrics.jsonl";
-  for (int i = 0; i < 600; ++i) {  // Up to 60 s.
+  // Up to 10 min (a sanitizer build trains ~5x slower); a Release build gets there in seconds.
+  for (int i = 0; i < 6000; ++i) {
     if (fs::exists(fs::path(killed) / "last.pt") && CountLines(metrics) >= 4) break;
     usleep(100 * 1000);
   }
