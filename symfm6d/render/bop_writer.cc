@@ -181,18 +181,38 @@ std::string BopSceneGtInfoJson(const SyntheticScene& scene) {
   return out.dump(2) + "\n";
 }
 
-cv::Mat DepthToBopUint16(const cv::Mat& depth_m, double depth_scale) {
-  SYMFM6D_CHECK(depth_m.type() == CV_32FC1, "DepthToBopUint16: depth must be CV_32FC1");
-  SYMFM6D_CHECK(depth_scale > 0, "DepthToBopUint16: depth_scale must be positive");
+cv::Mat DepthToUint16(const cv::Mat& depth_m,
+                      double units_per_m,
+                      const geometry::PinholeCamera* ray_camera,
+                      DepthUnitCounts* counts) {
+  SYMFM6D_CHECK(depth_m.type() == CV_32FC1, "DepthToUint16: depth must be CV_32FC1");
+  SYMFM6D_CHECK(units_per_m > 0, "DepthToUint16: units_per_m must be positive");
   cv::Mat out(depth_m.size(), CV_16UC1);
-  const double units_per_m = 1000.0 / depth_scale;
-  for (int y = 0; y < depth_m.rows; ++y) {
-    const float* in = depth_m.ptr<float>(y);
-    uint16_t* row = out.ptr<uint16_t>(y);
-    for (int x = 0; x < depth_m.cols; ++x) {
-      const double units = std::round(in[x] * units_per_m);
-      row[x] = units > 0 && units <= 65535 ? static_cast<uint16_t>(units) : 0;
+  DepthUnitCounts found;
+  for (int v = 0; v < depth_m.rows; ++v) {
+    const float* in = depth_m.ptr<float>(v);
+    uint16_t* row = out.ptr<uint16_t>(v);
+    for (int u = 0; u < depth_m.cols; ++u) {
+      double z = in[u];
+      if (!(z > 0)) {
+        row[u] = 0;
+        continue;
+      }
+      if (ray_camera != nullptr) {
+        // cos(arctan(r / f)) = 1 / sqrt(1 + (r / f)²), r in pixels, f = fx (the reader's rule).
+        const double du = (u - ray_camera->cx) / ray_camera->fx;
+        const double dv = (v - ray_camera->cy) / ray_camera->fx;
+        z /= std::sqrt(1.0 + du * du + dv * dv);
+      }
+      const double units = std::round(z * units_per_m);
+      ++found.valid;
+      if (units > 65535) ++found.lost;
+      row[u] = units > 0 && units <= 65535 ? static_cast<uint16_t>(units) : 0;
     }
+  }
+  if (counts != nullptr) {
+    counts->valid += found.valid;
+    counts->lost += found.lost;
   }
   return out;
 }
@@ -214,7 +234,7 @@ void WriteBopScene(const std::string& dataset_dir,
     cv::cvtColor(view.rgb, bgr, cv::COLOR_RGB2BGR);
     WriteImage((temp_dir / "rgb" / (name + ".png")).string(), bgr, compression);
     WriteImage((temp_dir / "depth" / (name + ".png")).string(),
-               DepthToBopUint16(view.depth, options.depth_scale), compression);
+               DepthToUint16(view.depth, 1000.0 / options.depth_scale), compression);
     for (size_t gt = 0; gt < view.objects.size(); ++gt) {
       const std::string mask_name = name + "_" + io::BopId(static_cast<int>(gt)) + ".png";
       WriteImage((temp_dir / "mask" / mask_name).string(), view.objects[gt].mask, compression,

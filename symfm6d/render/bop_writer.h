@@ -86,8 +86,19 @@ void CommitSceneTemporary(const std::string& temp_dir, const std::string& final_
 /// Removes the hidden ".*.tmp" folders in `parent_dir`; returns how many.
 int RemoveHiddenTemporaries(const std::string& parent_dir);
 
-/// Depth (CV_32FC1 metres) as BOP uint16 units: round(z · 1000 / depth_scale); 0 stays 0 and
-/// values beyond 65535 become 0 (unmeasurable).
-cv::Mat DepthToBopUint16(const cv::Mat& depth_m, double depth_scale);
+/// Counts of DepthToUint16: pixels with depth, and those of them beyond the uint16 range.
+struct DepthUnitCounts {
+  int64_t valid = 0;
+  int64_t lost = 0;
+};
+
+/// Depth (CV_32FC1 metres) as uint16 units: round(z · units_per_m), where z is the depth, or,
+/// with `ray_camera`, z / sqrt(1 + ((u − cx)² + (v − cy)²) / fx²) (MV-YCB's stored "reverse
+/// correction"); 0 stays 0 and values beyond 65535 become 0 (unmeasurable). BOP: units_per_m =
+/// 1000 / depth_scale; YCB-Video: factor_depth. Adds to `counts` when given.
+cv::Mat DepthToUint16(const cv::Mat& depth_m,
+                      double units_per_m,
+                      const geometry::PinholeCamera* ray_camera = nullptr,
+                      DepthUnitCounts* counts = nullptr);
 
 }  // namespace symfm6d::render

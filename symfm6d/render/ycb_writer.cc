@@ -55,38 +55,6 @@ void CheckSceneId(int id, int max, const char* what) {
   SYMFM6D_CHECK(id >= 0 && id <= max, what, " must be in [0, ", max, "], got ", id);
 }
 
-// Depth as uint16 units: round(z · factor(u, v) · units_per_m), 0 where missing or beyond 65535.
-// `lost` counts valid depths beyond the range.
-cv::Mat DepthToUint16(const cv::Mat& depth_m,
-                      double units_per_m,
-                      const geometry::PinholeCamera* ray_camera,
-                      int64_t* valid,
-                      int64_t* lost) {
-  cv::Mat out(depth_m.size(), CV_16UC1);
-  for (int v = 0; v < depth_m.rows; ++v) {
-    const float* in = depth_m.ptr<float>(v);
-    uint16_t* row = out.ptr<uint16_t>(v);
-    for (int u = 0; u < depth_m.cols; ++u) {
-      double z = in[u];
-      if (!(z > 0)) {
-        row[u] = 0;
-        continue;
-      }
-      if (ray_camera != nullptr) {
-        // cos(arctan(r / f)) = 1 / sqrt(1 + (r / f)²), r in pixels, f = fx (the reader's rule).
-        const double du = (u - ray_camera->cx) / ray_camera->fx;
-        const double dv = (v - ray_camera->cy) / ray_camera->fx;
-        z /= std::sqrt(1.0 + du * du + dv * dv);
-      }
-      const double units = std::round(z * units_per_m);
-      ++*valid;
-      if (units > 65535) ++*lost;
-      row[u] = units > 0 && units <= 65535 ? static_cast<uint16_t>(units) : 0;
-    }
-  }
-  return out;
-}
-
 void WriteRgbImage(const std::string& path, const cv::Mat& rgb, int compression, int jpeg) {
   cv::Mat bgr;
   cv::cvtColor(rgb, bgr, cv::COLOR_RGB2BGR);
@@ -205,14 +173,12 @@ void WriteYcbVideo(const std::string& root,
   fs::create_directories(fs::path(root) / "data");
   const std::string final_dir = YcbVideoDir(root, video);
   const fs::path temp_dir = CreateSceneTemporary(final_dir, {});
-  int64_t valid = 0, lost = 0;
   for (size_t im = 0; im < scene.views.size(); ++im) {
     const SceneView& view = scene.views[im];
     const std::string prefix =
         (temp_dir / core::FormatInt("%06d", static_cast<int>(im) + 1)).string();
     WriteRgbImage(prefix + "-color.png", view.rgb, options.png_compression, 0);
-    WriteImage(prefix + "-depth.png",
-               DepthToUint16(view.depth, options.factor_depth, nullptr, &valid, &lost),
+    WriteImage(prefix + "-depth.png", DepthToUint16(view.depth, options.factor_depth),
                options.png_compression);
     WriteImage(prefix + "-label.png", ClassLabelImage(view), options.png_compression);
     io::YcbMeta meta;
@@ -298,7 +264,7 @@ double WriteMvYcbSequence(const std::string& root,
   const std::string final_dir = MvYcbSequenceDir(root, sequence);
   const fs::path temp_dir =
       CreateSceneTemporary(final_dir, {"images", "depth", "segment", "poses"});
-  int64_t valid = 0, lost = 0;
+  DepthUnitCounts depth_counts;
   for (size_t im = 0; im < scene.views.size(); ++im) {
     const SceneView& view = scene.views[im];
     const geometry::PinholeCamera& camera = view.camera;
@@ -306,7 +272,7 @@ double WriteMvYcbSequence(const std::string& root,
     WriteRgbImage((temp_dir / "images" / core::FormatInt("frame%04d.jpg", frame)).string(),
                   view.rgb, -1, options.jpeg_quality);
     WriteImage((temp_dir / "depth" / core::FormatInt("depth%04d.png", frame)).string(),
-               DepthToUint16(view.depth, io::kMvYcbDepthUnitsPerMetre, &camera, &valid, &lost),
+               DepthToUint16(view.depth, io::kMvYcbDepthUnitsPerMetre, &camera, &depth_counts),
                options.png_compression);
     WriteImage((temp_dir / "segment" / core::FormatInt("segment%04d.png", frame)).string(),
                ClassLabelImage(view), options.png_compression);
@@ -335,7 +301,9 @@ double WriteMvYcbSequence(const std::string& root,
                           yaml);
   }
   CommitSceneTemporary(temp_dir.string(), final_dir);
-  return valid > 0 ? static_cast<double>(lost) / static_cast<double>(valid) : 0.0;
+  return depth_counts.valid > 0
+             ? static_cast<double>(depth_counts.lost) / static_cast<double>(depth_counts.valid)
+             : 0.0;
 }
 
 void WriteMvYcbSplit(const std::string& root,

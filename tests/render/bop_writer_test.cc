@@ -280,11 +280,23 @@ TEST(BopWriter, DepthUnits) {
   depth.at<float>(0, 1) = 0.75f;
   depth.at<float>(0, 2) = 6.5535f;
   depth.at<float>(0, 3) = 7.0f;
-  const cv::Mat raw = DepthToBopUint16(depth, 0.1);
+  DepthUnitCounts counts;
+  const cv::Mat raw = DepthToUint16(depth, 1000.0 / 0.1, nullptr, &counts);
   EXPECT_EQ(raw.at<uint16_t>(0, 0), 0);
   EXPECT_EQ(raw.at<uint16_t>(0, 1), 7500);
   EXPECT_EQ(raw.at<uint16_t>(0, 2), 65535);
   EXPECT_EQ(raw.at<uint16_t>(0, 3), 0);  // Beyond the range: unmeasurable.
+  EXPECT_EQ(counts.valid, 3);
+  EXPECT_EQ(counts.lost, 1);
+  // Along the ray: pixel (3, 0) of a camera with fx = 4 at cx = 0, cy = 0 is 3/4 of fx off the
+  // axis, so the stored value is z / sqrt(1 + 9/16) = 0.8 z.
+  geometry::PinholeCamera camera;
+  camera.fx = camera.fy = 4;
+  camera.cx = camera.cy = 0;
+  depth.at<float>(0, 3) = 1.0f;
+  const cv::Mat along_ray = DepthToUint16(depth, 1000.0, &camera);
+  EXPECT_EQ(along_ray.at<uint16_t>(0, 3), 800);
+  EXPECT_EQ(along_ray.at<uint16_t>(0, 0), 0);
 }
 
 }  // namespace
