@@ -238,30 +238,18 @@ void RunResultsEval(const EvalFlags& flags) {
       if (it == by_image.end()) continue;  // Only images the method was run on are scored.
       scored_images.insert({scene_id, im_id});
       ++images;
-      std::vector<bool> used(it->second.size(), false);
+      std::vector<eval::PoseCandidate> candidates;
+      for (const io::BopResult* r : it->second) candidates.push_back({r->obj_id, r->cam_from_obj});
+      std::vector<bool> used(candidates.size(), false);
       for (size_t g = 0; g < image.gt.size(); ++g) {
         const io::BopGt& gt = image.gt[g];
         SYMFM6D_CHECK(models.count(gt.obj_id) > 0, scene.dir(), "/scene_gt.json: image ", im_id,
                       " has obj_id ", gt.obj_id, " without a model in ", flags.dataset, "/models");
         if (!image.gt_info.empty() && image.gt_info[g].visib_fract < flags.min_visib) continue;
-        eval::InstanceErrors e{gt.obj_id, std::numeric_limits<double>::infinity(),
-                               std::numeric_limits<double>::infinity()};
-        int best = -1;
-        for (size_t k = 0; k < it->second.size(); ++k) {
-          if (used[k] || it->second[k]->obj_id != gt.obj_id) continue;
-          const double d = adds.at(gt.obj_id)->AddS(it->second[k]->cam_from_obj, gt.cam_from_obj);
-          if (best < 0 || d < e.adds) {
-            best = static_cast<int>(k);
-            e.adds = d;
-          }
-        }
-        if (best >= 0) {
-          used[best] = true;
-          ++matched;
-          e.add = eval::Add(models.at(gt.obj_id).model_points, it->second[best]->cam_from_obj,
-                            gt.cam_from_obj);
-        }
-        instances.push_back(e);
+        const eval::InstanceMatch match =
+            eval::MatchByAddS(*adds.at(gt.obj_id), gt.obj_id, gt.cam_from_obj, candidates, &used);
+        if (match.index >= 0) ++matched;
+        instances.push_back({gt.obj_id, match.add, match.adds});
       }
     }
   }

@@ -96,7 +96,10 @@ EvaluationResult Evaluate(models::PoseNet& model,
     for (int32_t label : loaded.sample.targets.labels) {
       if (label > 0) ++labelled[label];
     }
-    std::vector<bool> used(sample.estimates.size(), false);
+    std::vector<eval::PoseCandidate> candidates;
+    for (const PoseEstimate& estimate : sample.estimates)
+      candidates.push_back({estimate.class_id, estimate.cam0_from_obj});
+    std::vector<bool> used(candidates.size(), false);
     for (const preprocess::ObjectTarget& gt : loaded.objects) {
       const int64_t count = labelled.count(gt.class_id) ? labelled[gt.class_id] : 0;
       if (count < options.config.min_object_points || adds.count(gt.class_id) == 0) continue;
@@ -104,25 +107,11 @@ EvaluationResult Evaluate(models::PoseNet& model,
       object.class_id = gt.class_id;
       object.cam0_from_obj_gt = gt.cam0_from_obj;
       object.labelled_points = count;
-      object.add = object.adds = std::numeric_limits<double>::infinity();
-      const eval::AddSEvaluator& evaluator = *adds.at(gt.class_id);
-      int best = -1;
-      double best_adds = std::numeric_limits<double>::infinity();
-      for (size_t e = 0; e < sample.estimates.size(); ++e) {
-        if (used[e] || sample.estimates[e].class_id != gt.class_id) continue;
-        const double d = evaluator.AddS(sample.estimates[e].cam0_from_obj, gt.cam0_from_obj);
-        if (best < 0 || d < best_adds) {
-          best = static_cast<int>(e);
-          best_adds = d;
-        }
-      }
-      if (best >= 0) {
-        used[best] = true;
-        object.estimate = sample.estimates[best];
-        object.adds = best_adds;
-        object.add =
-            eval::Add(evaluator.model_points(), object.estimate->cam0_from_obj, gt.cam0_from_obj);
-      }
+      const eval::InstanceMatch match = eval::MatchByAddS(*adds.at(gt.class_id), gt.class_id,
+                                                          gt.cam0_from_obj, candidates, &used);
+      if (match.index >= 0) object.estimate = sample.estimates[static_cast<size_t>(match.index)];
+      object.add = match.add;
+      object.adds = match.adds;
       result.instances.push_back({object.class_id, object.add, object.adds});
       sample.objects.push_back(object);
     }
