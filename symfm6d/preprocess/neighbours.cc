@@ -278,26 +278,36 @@ class PixelTrees {
   std::map<std::pair<size_t, int>, std::unique_ptr<Entry>> cache_;
 };
 
-// A sorted list of the k nearest candidates seen so far (squared distance, index).
+// The k nearest candidates seen so far, sorted by squared distance (ties in the order offered).
 class TopK {
  public:
-  explicit TopK(int k) : k_(k) { entries_.reserve(static_cast<size_t>(k) + 1); }
-  bool full() const { return static_cast<int>(entries_.size()) == k_; }
-  float worst() const { return full() ? entries_.back().first : std::numeric_limits<float>::max(); }
+  explicit TopK(int k)
+      : k_(k), distances_(static_cast<size_t>(k)), indices_(static_cast<size_t>(k)) {}
+  void Reset() {
+    count_ = 0;
+    worst_ = std::numeric_limits<float>::max();
+  }
+  bool full() const { return count_ == k_; }
+  /// The k-th distance, or the float maximum until k were offered.
+  float worst() const { return worst_; }
   void Offer(float distance, int64_t index) {
-    if (full() && !(distance < entries_.back().first)) return;
-    auto at = std::upper_bound(entries_.begin(), entries_.end(), std::make_pair(distance, index),
-                               [](const auto& a, const auto& b) { return a.first < b.first; });
-    entries_.insert(at, {distance, index});
-    if (static_cast<int>(entries_.size()) > k_) entries_.pop_back();
+    if (!(distance < worst_)) return;
+    int at = full() ? k_ - 1 : count_++;
+    for (; at > 0 && distances_[at - 1] > distance; --at) {
+      distances_[at] = distances_[at - 1];
+      indices_[at] = indices_[at - 1];
+    }
+    distances_[at] = distance;
+    indices_[at] = index;
+    if (full()) worst_ = distances_[k_ - 1];
   }
-  void Write(int64_t* out) const {
-    for (int j = 0; j < k_; ++j) out[j] = entries_[static_cast<size_t>(j)].second;
-  }
+  void Write(int64_t* out) const { std::copy(indices_.begin(), indices_.end(), out); }
 
  private:
-  int k_;
-  std::vector<std::pair<float, int64_t>> entries_;
+  int k_, count_ = 0;
+  float worst_ = std::numeric_limits<float>::max();
+  std::vector<float> distances_;
+  std::vector<int64_t> indices_;
 };
 
 // Squared distance in nanoflann's order of operations, so that both searches rank alike.
@@ -326,35 +336,43 @@ const float* GridPixel(const XyzMap& map, int stride, int r, int c) {
 
 // r2p of one view through image windows (see BuildFusionIndices): the k nearest pixels of the
 // stride-s grid of `map` (full resolution, with a camera) to every query, nearest first.
+// `pixels` is that grid (map.Downsample(stride).Points()).
 std::vector<int64_t> WindowKnn(const XyzMap& map,
                                int stride,
+                               const Eigen::Matrix3Xf& pixels,
                                const Eigen::Matrix3Xf& queries,
                                int k) {
   const MapCamera& cam = *map.camera;
   const int grid_w = (map.width + stride - 1) / stride, grid_h = (map.height + stride - 1) / stride;
+  SYMFM6D_CHECK(pixels.cols() == static_cast<Eigen::Index>(grid_w) * grid_h,
+                "WindowKnn: the pixel grid does not match the map");
   SYMFM6D_CHECK(k <= grid_w * grid_h, "BuildFusionIndices: ", k,
                 " pixel neighbours but the stride-", stride, " map has ", grid_w * grid_h,
                 " pixels");
   // The longest ray direction of any pixel: at a corner of the image.
   const double rho = LongestRay(cam, 0, map.width - 1.0, 0, map.height - 1.0);
-  const double f_max = std::max(cam.fx, cam.fy);
+  const double inverse_f_rho = 1.0 / (std::max(cam.fx, cam.fy) * rho);
   // Map positions carry float rounding (~1e-7 m): keep the bound this much on the safe side.
   constexpr double kSlack_m = 1e-5;
   const Eigen::Matrix3f cam_from_map = cam.map_from_cam_rotation.transpose();
-  auto pixel = [&](int r, int c) { return GridPixel(map, stride, r, c); };
   std::vector<int64_t> out(static_cast<size_t>(queries.cols()) * k);
+  TopK best(k);
   for (Eigen::Index q = 0; q < queries.cols(); ++q) {
     const Eigen::Vector3f query = queries.col(q);
     const Eigen::Vector3f in_cam = cam_from_map * (query - cam.centre);
-    TopK best(k);
+    best.Reset();
+    // The pixels c0..c1 of grid row r: contiguous.
+    auto visit = [&](int r, int c0, int c1) {
+      if (r < 0 || r >= grid_h) return;
+      c0 = std::max(c0, 0);
+      c1 = std::min(c1, grid_w - 1);
+      const int64_t row = static_cast<int64_t>(r) * grid_w;
+      for (int64_t at = row + c0; at <= row + c1; ++at)
+        best.Offer(SquaredDistance(pixels.col(at).data(), query.data()), at);
+    };
     const double z = in_cam.z();
     if (!(z > 1e-6)) {  // Not in front of the camera: every pixel.
-      for (int r = 0; r < grid_h; ++r) {
-        for (int c = 0; c < grid_w; ++c) {
-          best.Offer(SquaredDistance(pixel(r, c), query.data()),
-                     static_cast<int64_t>(r) * grid_w + c);
-        }
-      }
+      for (int r = 0; r < grid_h; ++r) visit(r, 0, grid_w - 1);
       best.Write(&out[static_cast<size_t>(q) * k]);
       continue;
     }
@@ -364,29 +382,21 @@ std::vector<int64_t> WindowKnn(const XyzMap& map,
     const double offset = std::max(std::abs(cu * stride - u), std::abs(cv * stride - v));
     const int max_ring = std::max({cu, grid_w - 1 - cu, cv, grid_h - 1 - cv});
     for (int ring = 0; ring <= max_ring; ++ring) {
-      const int r0 = cv - ring, r1 = cv + ring, c0 = cu - ring, c1 = cu + ring;
-      auto visit = [&](int r, int c) {
-        if (r < 0 || r >= grid_h || c < 0 || c >= grid_w) return;
-        best.Offer(SquaredDistance(pixel(r, c), query.data()),
-                   static_cast<int64_t>(r) * grid_w + c);
-      };
       if (ring == 0) {
-        visit(cv, cu);
+        visit(cv, cu, cu);
       } else {
-        for (int c = c0; c <= c1; ++c) {
-          visit(r0, c);
-          visit(r1, c);
-        }
-        for (int r = r0 + 1; r < r1; ++r) {
-          visit(r, c0);
-          visit(r, c1);
+        visit(cv - ring, cu - ring, cu + ring);
+        visit(cv + ring, cu - ring, cu + ring);
+        for (int r = cv - ring + 1; r < cv + ring; ++r) {
+          if (cu - ring >= 0) visit(r, cu - ring, cu - ring);
+          if (cu + ring < grid_w) visit(r, cu + ring, cu + ring);
         }
       }
       if (!best.full()) continue;
       // Every pixel not visited yet is at least (ring + 1)·stride − offset pixels from (u, v)
       // along u or v, so its ray's angle θ has sin θ >= that / (f_max·rho).
       const double pixels_away = (ring + 1) * stride - offset;
-      const double bound = z * pixels_away / (f_max * rho) - kSlack_m;
+      const double bound = z * pixels_away * inverse_f_rho - kSlack_m;
       if (bound > 0 && static_cast<double>(best.worst()) < bound * bound) break;
     }
     best.Write(&out[static_cast<size_t>(q) * k]);
@@ -413,7 +423,7 @@ std::vector<int64_t> ProjectedNearest(const XyzMap& map,
   const int cells_y = static_cast<int>(std::ceil((map.height + 2 * margin) / cell));
   // The longest ray direction of the extended image.
   const double rho = LongestRay(cam, -margin, map.width + margin, -margin, map.height + margin);
-  const double f_max = std::max(cam.fx, cam.fy);
+  const double inverse_f_rho = 1.0 / (std::max(cam.fx, cam.fy) * rho);
   constexpr double kSlack_m = 1e-5;  // Float rounding of the map positions, with room to spare.
   constexpr int kMaxRing = 4;        // Then the tree.
   // Bucket the points by cell (counting sort); the rest (behind the camera, outside) are "far"
@@ -465,6 +475,24 @@ std::vector<int64_t> ProjectedNearest(const XyzMap& map,
     far_points.col(static_cast<Eigen::Index>(i)) = cloud.col(far[i]);
   const std::unique_ptr<KdTree> far_tree =
       far.empty() ? nullptr : std::make_unique<KdTree>(far_points);
+  // Every far point lies behind the camera, at least z from a pixel's position z·(x, y, 1), or
+  // beyond a plane through the centre and a border of the extended image (u = −margin, W + margin,
+  // v = −margin, H + margin), at least z·|x − x_b| / sqrt(1 + x_b²) from it for the plane x = x_b
+  // (normalised coordinates). far_u[c] and far_v[r]: those distances per metre of depth.
+  auto plane = [](double x, double border) {
+    return std::abs(x - border) / std::sqrt(1 + border * border);
+  };
+  std::vector<double> far_u(static_cast<size_t>(grid_w)), far_v(static_cast<size_t>(grid_h));
+  for (int c = 0; c < grid_w; ++c) {
+    const double x = (c * stride - cam.cx) / cam.fx;
+    far_u[static_cast<size_t>(c)] = std::min({1.0, plane(x, (-margin - cam.cx) / cam.fx),
+                                              plane(x, (map.width + margin - cam.cx) / cam.fx)});
+  }
+  for (int r = 0; r < grid_h; ++r) {
+    const double y = (r * stride - cam.cy) / cam.fy;
+    far_v[static_cast<size_t>(r)] = std::min(plane(y, (-margin - cam.cy) / cam.fy),
+                                             plane(y, (map.height + margin - cam.cy) / cam.fy));
+  }
   std::vector<int64_t> out(static_cast<size_t>(grid_w) * grid_h);
   // Pixels at the camera centre (no depth) all have the same position: one search.
   Eigen::Vector3f last_fallback =
@@ -493,42 +521,50 @@ std::vector<int64_t> ProjectedNearest(const XyzMap& map,
           std::min({u - cu * cell, (cu + 1) * cell - u, v - cv * cell, (cv + 1) * cell - v});
       const int max_ring =
           std::min(kMaxRing, std::max({cu, cells_x - 1 - cu, cv, cells_y - 1 - cv}));
-      auto visit = [&](int y, int xc) {
-        if (y < 0 || y >= cells_y || xc < 0 || xc >= cells_x) return;
-        const size_t id = static_cast<size_t>(y) * cells_x + xc;
-        for (int32_t at = start[id]; at < start[id + 1]; ++at) {
+      // The cells x0..x1 of row y: one run of the sorted points.
+      auto visit = [&](int y, int x0, int x1) {
+        if (y < 0 || y >= cells_y) return;
+        x0 = std::max(x0, 0);
+        x1 = std::min(x1, cells_x - 1);
+        if (x0 > x1) return;
+        const size_t row = static_cast<size_t>(y) * cells_x;
+        const int32_t end = start[row + x1 + 1];
+        for (int32_t at = start[row + x0]; at < end; ++at) {
           const float d = SquaredDistance(&sorted_xyz[static_cast<size_t>(at) * 3], x);
-          if (d < best) best = d, best_index = sorted_index[static_cast<size_t>(at)];
+          if (d < best) best = d, best_index = at;
         }
       };
       bool settled = false;
       for (int ring = 0; ring <= max_ring; ++ring) {
         if (ring == 0) {
-          visit(cv, cu);
+          visit(cv, cu, cu);
         } else {
-          for (int xc = cu - ring; xc <= cu + ring; ++xc) {
-            visit(cv - ring, xc);
-            visit(cv + ring, xc);
-          }
+          visit(cv - ring, cu - ring, cu + ring);
+          visit(cv + ring, cu - ring, cu + ring);
           for (int y = cv - ring + 1; y < cv + ring; ++y) {
-            visit(y, cu - ring);
-            visit(y, cu + ring);
+            visit(y, cu - ring, cu - ring);
+            visit(y, cu + ring, cu + ring);
           }
         }
         // A point in a cell not visited yet projects at least ring·cell + edge pixels from the
         // pixel along u or v: its ray makes an angle θ with the pixel's with
         // sin θ >= that / (f_max·rho), so it lies at least z·sin θ from the pixel's position.
-        const double bound = z * (ring * cell + edge) / (f_max * rho) - kSlack_m;
+        const double bound = z * (ring * cell + edge) * inverse_f_rho - kSlack_m;
         if (best_index >= 0 && bound > 0 && static_cast<double>(best) < bound * bound) {
           settled = true;
           break;
         }
       }
-      // Settled: the nearest of the gridded points; a far point may still be nearer. Not settled
-      // within kMaxRing rings (sparse or grazing surfaces): the tree of every point, searched
-      // within the best distance found so far.
+      // Settled: the nearest of the gridded points; a far point may still be nearer unless the
+      // far bound rules them out. Not settled within kMaxRing rings (sparse or grazing surfaces):
+      // the tree of every point, searched within the best distance found so far.
+      if (best_index >= 0) best_index = sorted_index[static_cast<size_t>(best_index)];
       const float within = best_index >= 0 ? best * (1 + 1e-6f) + 1e-12f : best;
-      const int64_t other = settled ? (far_tree ? far_tree->NearestWithin(query, within) : -1)
+      const double far_bound =
+          z * std::min(far_u[static_cast<size_t>(c)], far_v[static_cast<size_t>(r)]) - kSlack_m;
+      const bool far_needed =
+          far_tree && !(far_bound > 0 && static_cast<double>(best) < far_bound * far_bound);
+      const int64_t other = settled ? (far_needed ? far_tree->NearestWithin(query, within) : -1)
                                     : cloud_tree.NearestWithin(query, within);
       if (other >= 0) {
         const int64_t index = settled ? far[static_cast<size_t>(other)] : other;
@@ -557,7 +593,8 @@ StageFusionIndices StageIndices(const Eigen::Matrix3Xf& cloud,
     const Eigen::Matrix3Xf view_points =
         cloud.middleCols(static_cast<Eigen::Index>(v) * per_view, per_view);
     if (trees->map(v).camera) {
-      out.r2p.push_back(WindowKnn(trees->map(v), stride, view_points, pixels_per_point));
+      out.r2p.push_back(WindowKnn(trees->map(v), stride, trees->Pixels(v, stride), view_points,
+                                  pixels_per_point));
     } else {
       out.r2p.push_back(trees->Get(v, stride).tree->Knn(view_points, pixels_per_point));
     }

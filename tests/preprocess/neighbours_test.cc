@@ -259,5 +259,66 @@ TEST(BuildFusionIndices, WindowSearchFindsTheSameNeighboursAsTheTree) {
   }
 }
 
+// p2r rules out the points that project outside the view's extended image (or lie behind it)
+// by a bound instead of searching them for every pixel; where such a point is the nearest, the
+// bound must not hide it. Points just beyond the planes through the extended image's borders, as
+// near to a pixel as a point outside can be, points behind the camera and sparse points inside
+// the image make each the nearest for some pixels.
+TEST(BuildFusionIndices, PointsOutsideTheViewAreFoundWhereTheyAreNearest) {
+  std::vector<XyzMap> maps = {SceneMap(Eigen::Matrix3f::Identity(), Eigen::Vector3f::Zero(), 4)};
+  const MapCamera& cam = *maps[0].camera;
+  const double margin = 0.25 * 128;  // The search grid's margin around the image, pixels.
+  // The planes through the centre and the borders u = −margin, 128 + margin, v = −margin,
+  // 96 + margin, as unit normals pointing into the extended frustum.
+  const double left = (-margin - cam.cx) / cam.fx, right = (128 + margin - cam.cx) / cam.fx;
+  const double top = (-margin - cam.cy) / cam.fy, bottom = (96 + margin - cam.cy) / cam.fy;
+  const std::vector<Eigen::Vector3f> inward = {
+      Eigen::Vector3f(1, 0, static_cast<float>(-left)).normalized(),
+      Eigen::Vector3f(-1, 0, static_cast<float>(right)).normalized(),
+      Eigen::Vector3f(0, 1, static_cast<float>(-top)).normalized(),
+      Eigen::Vector3f(0, -1, static_cast<float>(bottom)).normalized()};
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> unit(0, 1);
+  auto at = [&](double u, double v, double z) {
+    return Eigen::Vector3f(static_cast<float>((u - cam.cx) / cam.fx * z),
+                           static_cast<float>((v - cam.cy) / cam.fy * z), static_cast<float>(z));
+  };
+  Eigen::Matrix3Xf cloud(3, 1024);
+  for (int i = 0; i < 1024; ++i) {
+    if (i < 40) {  // Just beyond a plane, 1 mm past the foot of a pixel's position.
+      const int pixel = static_cast<int>(unit(rng) * 128 * 96);
+      const Eigen::Vector3f x = Eigen::Map<const Eigen::Vector3f>(&maps[0].xyz[3 * pixel]);
+      const Eigen::Vector3f& n = inward[static_cast<size_t>(i % 4)];
+      cloud.col(i) = x - (n.dot(x) + 0.001f) * n;
+    } else if (i < 48) {  // Behind the camera.
+      cloud.col(i) = at(unit(rng) * 128, unit(rng) * 96, -0.2 - unit(rng));
+    } else {  // Inside the image, sparse, behind the surface.
+      cloud.col(i) = at(unit(rng) * 128, unit(rng) * 96, 0.9 + 2 * unit(rng));
+    }
+  }
+  PyramidOptions options;
+  options.num_layers = 1;  // The stage cloud is the first quarter: 48 outside, 208 inside.
+  const PointPyramid pyramid = BuildPointPyramid(cloud, options);
+  FusionOptions fusion;
+  fusion.encoder_strides = {2};
+  fusion.decoder_strides = {};
+  const FusionIndices f = BuildFusionIndices(pyramid, maps, fusion);
+  const Eigen::Matrix3Xf& stage = pyramid.Kept(0);
+  const Eigen::Matrix3Xf pixels = maps[0].Downsample(2).Points();
+  const std::vector<int64_t> brute = BruteKnn(stage, pixels, 1);
+  ASSERT_EQ(f.encoder[0].p2r[0].size(), brute.size());
+  int outside_nearest = 0;
+  for (size_t j = 0; j < brute.size(); ++j) {
+    const Eigen::Vector3f pixel = pixels.col(static_cast<Eigen::Index>(j));
+    ASSERT_FLOAT_EQ((stage.col(f.encoder[0].p2r[0][j]) - pixel).squaredNorm(),
+                    (stage.col(brute[j]) - pixel).squaredNorm())
+        << "pixel " << j;
+    outside_nearest += brute[j] < 48;
+  }
+  // The case the bound must get right occurs, and not only at a few pixels.
+  EXPECT_GT(outside_nearest, 100);
+  EXPECT_LT(outside_nearest, static_cast<int>(brute.size()) - 100);
+}
+
 }  // namespace
 }  // namespace symfm6d::preprocess
