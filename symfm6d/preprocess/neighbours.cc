@@ -143,6 +143,21 @@ const Eigen::Matrix3Xf& PointPyramid::Kept(int layer) const {
 
 namespace {
 
+// A k-d tree over a cloud that outlives it, built on first use.
+class LazyTree {
+ public:
+  explicit LazyTree(const Eigen::Matrix3Xf& cloud) : cloud_(cloud) {}
+  const KdTree& operator*() {
+    if (!tree_) tree_ = std::make_unique<KdTree>(cloud_);
+    return *tree_;
+  }
+  const KdTree* operator->() { return &**this; }
+
+ private:
+  const Eigen::Matrix3Xf& cloud_;
+  std::unique_ptr<KdTree> tree_;
+};
+
 // cld_interp_idx of one layer: the nearest kept point of every point of `cloud`. The kept point
 // nearest to a point lies among its k nearest points whenever any kept point does (all points
 // nearer than the k-th are in the list), so it is the first kept one of the list, found without
@@ -151,6 +166,7 @@ namespace {
 // points may resolve differently from a separate 1-NN search; the distance is the same.
 std::vector<int64_t> NearestKept(const Eigen::Matrix3Xf& cloud,
                                  const Eigen::Matrix3Xf& kept_points,
+                                 LazyTree& kept_tree,
                                  const std::vector<int64_t>& neighbours,
                                  const PyramidOptions& options) {
   const Eigen::Index n = cloud.cols(), kept = kept_points.cols();
@@ -171,7 +187,7 @@ std::vector<int64_t> NearestKept(const Eigen::Matrix3Xf& cloud,
     Eigen::Matrix3Xf queries(3, static_cast<Eigen::Index>(missing.size()));
     for (size_t m = 0; m < missing.size(); ++m)
       queries.col(static_cast<Eigen::Index>(m)) = cloud.col(missing[m]);
-    const std::vector<int64_t> found = KnnSearch(kept_points, queries, 1);
+    const std::vector<int64_t> found = kept_tree->Knn(queries, 1);
     for (size_t m = 0; m < missing.size(); ++m) nearest[static_cast<size_t>(missing[m])] = found[m];
   }
   return nearest;
@@ -187,13 +203,17 @@ PointPyramid BuildPointPyramid(const Eigen::Matrix3Xf& cloud, const PyramidOptio
   SYMFM6D_CHECK(cloud.cols() % divisor == 0, "BuildPointPyramid: ", cloud.cols(),
                 " points are not a multiple of ", divisor, " (sub_sampling^num_layers)");
   PointPyramid pyramid;
-  Eigen::Matrix3Xf current = cloud;
+  // Every layer's cloud stays where it is first put (no reallocation), so that the tree of the
+  // kept points, built for the up-sampling indices, is the next layer's tree.
+  pyramid.xyz.reserve(static_cast<size_t>(options.num_layers));
+  pyramid.xyz.push_back(cloud);
+  auto tree = std::make_unique<LazyTree>(pyramid.xyz[0]);
   for (int layer = 0; layer < options.num_layers; ++layer) {
+    const Eigen::Matrix3Xf& current = pyramid.xyz[static_cast<size_t>(layer)];
     const Eigen::Index n = current.cols(), kept = n / options.sub_sampling;
     SYMFM6D_CHECK(n >= options.knn, "BuildPointPyramid: layer ", layer, " has ", n,
                   " points, fewer than knn = ", options.knn);
-    const KdTree tree(current);
-    std::vector<int64_t> neighbours = tree.Knn(current, options.knn);
+    std::vector<int64_t> neighbours = (*tree)->Knn(current, options.knn);
     Eigen::Matrix3Xf sub(3, kept);
     std::vector<int64_t> pool(static_cast<size_t>(kept) * options.knn);
     for (Eigen::Index j = 0; j < kept; ++j) {
@@ -202,13 +222,19 @@ PointPyramid BuildPointPyramid(const Eigen::Matrix3Xf& cloud, const PyramidOptio
       std::copy_n(neighbours.begin() + source * options.knn, options.knn,
                   pool.begin() + j * options.knn);
     }
-    pyramid.upsample.push_back(NearestKept(current, sub, neighbours, options));
-    pyramid.xyz.push_back(current);
+    const bool last = layer + 1 == options.num_layers;
+    if (last) {
+      pyramid.last_sub = std::move(sub);
+    } else {
+      pyramid.xyz.push_back(std::move(sub));
+    }
+    const Eigen::Matrix3Xf& kept_points = last ? pyramid.last_sub : pyramid.xyz.back();
+    auto kept_tree = std::make_unique<LazyTree>(kept_points);
+    pyramid.upsample.push_back(NearestKept(current, kept_points, *kept_tree, neighbours, options));
     pyramid.neighbours.push_back(std::move(neighbours));
     pyramid.pool.push_back(std::move(pool));
-    current = std::move(sub);
+    tree = std::move(kept_tree);
   }
-  pyramid.last_sub = std::move(current);
   return pyramid;
 }
 
@@ -411,7 +437,7 @@ std::vector<int64_t> WindowKnn(const XyzMap& map,
 std::vector<int64_t> ProjectedNearest(const XyzMap& map,
                                       int stride,
                                       const Eigen::Matrix3Xf& cloud,
-                                      const KdTree& cloud_tree) {
+                                      LazyTree& cloud_tree) {
   const MapCamera& cam = *map.camera;
   const int grid_w = (map.width + stride - 1) / stride, grid_h = (map.height + stride - 1) / stride;
   const Eigen::Matrix3f cam_from_map = cam.map_from_cam_rotation.transpose();
@@ -454,7 +480,7 @@ std::vector<int64_t> ProjectedNearest(const XyzMap& map,
             Eigen::Map<const Eigen::Vector3f>(pixel(r, c));
       }
     }
-    return cloud_tree.Knn(pixels, 1, KdTree::QueryOrder::kAsGiven);
+    return cloud_tree->Knn(pixels, 1, KdTree::QueryOrder::kAsGiven);
   }
   for (size_t c = 1; c < start.size(); ++c) start[c] += start[c - 1];
   // The points in cell order, coordinates contiguous.
@@ -473,8 +499,7 @@ std::vector<int64_t> ProjectedNearest(const XyzMap& map,
   Eigen::Matrix3Xf far_points(3, static_cast<Eigen::Index>(far.size()));
   for (size_t i = 0; i < far.size(); ++i)
     far_points.col(static_cast<Eigen::Index>(i)) = cloud.col(far[i]);
-  const std::unique_ptr<KdTree> far_tree =
-      far.empty() ? nullptr : std::make_unique<KdTree>(far_points);
+  LazyTree far_tree(far_points);
   // Every far point lies behind the camera, at least z from a pixel's position z·(x, y, 1), or
   // beyond a plane through the centre and a border of the extended image (u = −margin, W + margin,
   // v = −margin, H + margin), at least z·|x − x_b| / sqrt(1 + x_b²) from it for the plane x = x_b
@@ -507,7 +532,11 @@ std::vector<int64_t> ProjectedNearest(const XyzMap& map,
       if (!(z > 1e-6f)) {
         if (query != last_fallback) {
           last_fallback = query;
-          last_fallback_index = cloud_tree.Knn(query, 1)[0];
+          float nearest = std::numeric_limits<float>::max();
+          for (Eigen::Index i = 0; i < m; ++i) {  // One query: no tree needed.
+            const float d = SquaredDistance(cloud.col(i).data(), x);
+            if (d < nearest) nearest = d, last_fallback_index = i;
+          }
         }
         result = last_fallback_index;
         continue;
@@ -563,9 +592,9 @@ std::vector<int64_t> ProjectedNearest(const XyzMap& map,
       const double far_bound =
           z * std::min(far_u[static_cast<size_t>(c)], far_v[static_cast<size_t>(r)]) - kSlack_m;
       const bool far_needed =
-          far_tree && !(far_bound > 0 && static_cast<double>(best) < far_bound * far_bound);
+          !far.empty() && !(far_bound > 0 && static_cast<double>(best) < far_bound * far_bound);
       const int64_t other = settled ? (far_needed ? far_tree->NearestWithin(query, within) : -1)
-                                    : cloud_tree.NearestWithin(query, within);
+                                    : cloud_tree->NearestWithin(query, within);
       if (other >= 0) {
         const int64_t index = settled ? far[static_cast<size_t>(other)] : other;
         if (best_index < 0 || SquaredDistance(cloud.col(index).data(), x) < best) {
@@ -579,7 +608,9 @@ std::vector<int64_t> ProjectedNearest(const XyzMap& map,
 }
 
 // r2p and p2r of one stage: `cloud` is the view-major stage cloud.
+// `cloud_tree` is the (lazy) tree of `cloud`, shared by the stages with the same cloud.
 StageFusionIndices StageIndices(const Eigen::Matrix3Xf& cloud,
+                                LazyTree& cloud_tree,
                                 PixelTrees* trees,
                                 size_t views,
                                 int stride,
@@ -587,7 +618,6 @@ StageFusionIndices StageIndices(const Eigen::Matrix3Xf& cloud,
   SYMFM6D_CHECK(cloud.cols() % static_cast<Eigen::Index>(views) == 0,
                 "BuildFusionIndices: ", cloud.cols(), " stage points for ", views, " views");
   const Eigen::Index per_view = cloud.cols() / static_cast<Eigen::Index>(views);
-  const KdTree cloud_tree(cloud);
   StageFusionIndices out;
   for (size_t v = 0; v < views; ++v) {
     const Eigen::Matrix3Xf view_points =
@@ -601,7 +631,7 @@ StageFusionIndices StageIndices(const Eigen::Matrix3Xf& cloud,
     if (trees->map(v).camera) {
       out.p2r.push_back(ProjectedNearest(trees->map(v), stride, cloud, cloud_tree));
     } else {
-      out.p2r.push_back(cloud_tree.Knn(trees->Pixels(v, stride), 1, KdTree::QueryOrder::kAsGiven));
+      out.p2r.push_back(cloud_tree->Knn(trees->Pixels(v, stride), 1, KdTree::QueryOrder::kAsGiven));
     }
   }
   return out;
@@ -621,15 +651,18 @@ FusionIndices BuildFusionIndices(const PointPyramid& pyramid,
                   " but view 0 is ", maps[0].width, "x", maps[0].height);
   }
   PixelTrees trees(maps);
+  // Encoder stage i and decoder stage layers − 2 − i share the cloud xyz[i + 1].
+  std::map<const Eigen::Matrix3Xf*, std::unique_ptr<LazyTree>> cloud_trees;
+  auto stage = [&](const Eigen::Matrix3Xf& cloud, int stride) {
+    std::unique_ptr<LazyTree>& tree = cloud_trees[&cloud];
+    if (!tree) tree = std::make_unique<LazyTree>(cloud);
+    return StageIndices(cloud, *tree, &trees, maps.size(), stride, options.pixels_per_point);
+  };
   FusionIndices out;
-  for (int i = 0; i < layers; ++i) {
-    out.encoder.push_back(StageIndices(pyramid.Kept(i), &trees, maps.size(),
-                                       options.encoder_strides[i], options.pixels_per_point));
-  }
-  for (size_t j = 0; j < options.decoder_strides.size(); ++j) {
-    out.decoder.push_back(StageIndices(pyramid.xyz[layers - 1 - j], &trees, maps.size(),
-                                       options.decoder_strides[j], options.pixels_per_point));
-  }
+  for (int i = 0; i < layers; ++i)
+    out.encoder.push_back(stage(pyramid.Kept(i), options.encoder_strides[i]));
+  for (size_t j = 0; j < options.decoder_strides.size(); ++j)
+    out.decoder.push_back(stage(pyramid.xyz[layers - 1 - j], options.decoder_strides[j]));
   return out;
 }
 
