@@ -9,7 +9,7 @@
 #include <filesystem>
 #include <fstream>
 #include <functional>
-#include <map>
+#include <set>
 #include <sstream>
 
 namespace symfm6d::engine {
@@ -54,22 +54,29 @@ const char* ScheduleName(TrainerOptions::Schedule s) {
   return "?";
 }
 
-// The table of keys: dotted name → setter. `source` and `base_dir` travel in a context.
+// The table of keys: dotted name, setter and getter, in the order ToYaml writes them. `source`
+// and `base_dir` travel in a context. The model (a whole model configuration) has no getter here.
 struct Context {
   std::string source;
   std::string base_dir;
 };
 
-std::map<std::string, std::function<void(const YAML::Node&, ExperimentConfig&, const Context&)>>
-KeyTable() {
+struct Key {
+  std::string name;
+  std::function<void(const YAML::Node&, ExperimentConfig&, const Context&)> set;
+  std::function<YAML::Node(const ExperimentConfig&)> get;
+};
+
+const std::vector<Key>& KeyTable() {
   using C = ExperimentConfig;
   using N = YAML::Node;
   using X = Context;
-#define SYMFM6D_KEY(name, type, field)                                                \
-  {                                                                                   \
-    name, [](const N& v, C& c, const X& x) { c.field = As<type>(v, name, x.source); } \
+#define SYMFM6D_KEY(name, type, field)                                                 \
+  {                                                                                    \
+    name, [](const N& v, C& c, const X& x) { c.field = As<type>(v, name, x.source); }, \
+        [](const C& c) { return N(c.field); }                                          \
   }
-  return {
+  static const std::vector<Key> table = {
       {"model",
        [](const N& v, C& c, const X& x) {
          if (v.IsScalar()) {
@@ -85,7 +92,8 @@ KeyTable() {
            out << v;
            c.model = models::ParseModelConfig(out.c_str(), x.source + " (model)");
          }
-       }},
+       },
+       nullptr},
       SYMFM6D_KEY("data.dataset", std::string, data.dataset),
       SYMFM6D_KEY("data.format", std::string, data.format),
       SYMFM6D_KEY("data.train_split", std::string, data.train_split),
@@ -115,7 +123,8 @@ KeyTable() {
       {"train.schedule",
        [](const N& v, C& c, const X& x) {
          c.train.schedule = ParseSchedule(As<std::string>(v, "train.schedule", x.source), x.source);
-       }},
+       },
+       [](const C& c) { return N(std::string(ScheduleName(c.train.schedule))); }},
       SYMFM6D_KEY("train.cyclic_max_lr", double, train.cyclic_max_lr),
       SYMFM6D_KEY("train.cyclic_step_size", int64_t, train.cyclic_step_size),
       SYMFM6D_KEY("train.plateau_factor", double, train.plateau_factor),
@@ -131,6 +140,10 @@ KeyTable() {
                        ": train.optimizer must be adam or sgd, got '", name, "'");
          c.train.optimizer =
              name == "sgd" ? TrainerOptions::Optimizer::kSgd : TrainerOptions::Optimizer::kAdam;
+       },
+       [](const C& c) {
+         return N(
+             std::string(c.train.optimizer == TrainerOptions::Optimizer::kSgd ? "sgd" : "adam"));
        }},
       SYMFM6D_KEY("train.momentum", double, train.momentum),
       SYMFM6D_KEY("train.sync_bn", bool, train.sync_bn),
@@ -158,6 +171,7 @@ KeyTable() {
       SYMFM6D_KEY("eval.overlays", int, eval.overlays),
   };
 #undef SYMFM6D_KEY
+  return table;
 }
 
 YAML::Node ModelNode(const models::ModelConfig& model) {
@@ -180,7 +194,6 @@ void SetKey(const std::string& key,
             const YAML::Node& value,
             const Context& context,
             ExperimentConfig& config) {
-  static const auto table = KeyTable();
   if (key.rfind("model.", 0) == 0) {
     // One key of the model: patch the current model configuration and parse it again.
     const std::string leaf = key.substr(6);
@@ -196,12 +209,14 @@ void SetKey(const std::string& key,
     config.model = models::ParseModelConfig(out.c_str(), context.source);
     return;
   }
-  const auto it = table.find(key);
+  const std::vector<Key>& table = KeyTable();
+  const auto it =
+      std::find_if(table.begin(), table.end(), [&](const Key& entry) { return entry.name == key; });
   if (it == table.end()) {
     SYMFM6D_THROW(context.source, ": unknown key '", key, "' (did you mean '",
                   core::NearestKey(key, ExperimentConfigKeys()), "'?)");
   }
-  it->second(value, config, context);
+  it->set(value, config, context);
 }
 
 }  // namespace
@@ -219,7 +234,7 @@ std::string ArchitectureString(const models::ModelConfig& model) {
 
 std::vector<std::string> ExperimentConfigKeys() {
   std::vector<std::string> keys;
-  for (const auto& [key, setter] : KeyTable()) keys.push_back(key);
+  for (const Key& key : KeyTable()) keys.push_back(key.name);
   for (const std::string& key : models::ModelConfigKeys()) keys.push_back("model." + key);
   return keys;
 }
@@ -362,83 +377,23 @@ std::string ExperimentConfig::ToYaml() const {
   YAML::Emitter out;
   out << YAML::BeginMap;
   out << YAML::Key << "model" << YAML::Value << ModelNode(model);
-  auto section = [&](const char* name, auto body) {
-    out << YAML::Key << name << YAML::Value << YAML::BeginMap;
-    body();
-    out << YAML::EndMap;
-  };
-  auto kv = [&](const char* key, const auto& value) {
-    out << YAML::Key << key << YAML::Value << value;
-  };
-  section("data", [&] {
-    kv("dataset", data.dataset);
-    kv("format", data.format);
-    kv("train_split", data.train_split);
-    kv("val_split", data.val_split);
-    kv("test_split", data.test_split);
-    kv("num_views", data.num_views);
-    kv("max_train_scenes", data.max_train_scenes);
-    kv("max_val_scenes", data.max_val_scenes);
-    kv("workers", data.workers);
-    kv("groups_file", data.groups_file);
-    kv("augment", data.augment);
-    kv("color_jitter", data.augmentation.color_jitter);
-    kv("rgb_noise", data.augmentation.rgb_noise);
-    kv("depth_noise_sigma_per_m2", data.augmentation.depth_sigma_per_m2);
-    kv("camera_noise_rotation_deg", data.camera_noise.rotation_deg);
-    kv("camera_noise_translation_m", data.camera_noise.translation_m);
-    kv("min_visib_fract", data.min_visib_fract);
-    kv("points_per_view", data.sample.sampling.points_per_view);
-    kv("min_points", data.sample.sampling.min_points);
-    kv("fill_depth", data.sample.fill_depth);
-    kv("num_hypotheses", data.sample.num_hypotheses);
-    kv("continuous_steps", data.objects.continuous_steps);
-    kv("num_keypoints", data.objects.num_keypoints);
-  });
-  section("train", [&] {
-    kv("epochs", train.epochs);
-    kv("batch_size", train.batch_size);
-    kv("lr", train.lr);
-    kv("schedule", std::string(ScheduleName(train.schedule)));
-    kv("cyclic_max_lr", train.cyclic_max_lr);
-    kv("cyclic_step_size", train.cyclic_step_size);
-    kv("plateau_factor", train.plateau_factor);
-    kv("plateau_patience", train.plateau_patience);
-    kv("clip_grad_norm", train.clip_grad_norm);
-    kv("max_steps", train.max_steps);
-    kv("init_checkpoint", init_checkpoint);
-    kv("threads", threads);
-    kv("optimizer",
-       std::string(train.optimizer == TrainerOptions::Optimizer::kSgd ? "sgd" : "adam"));
-    kv("momentum", train.momentum);
-    kv("sync_bn", train.sync_bn);
-    kv("bucket_mb", train.bucket_mb);
-    kv("amp", train.amp);
-    kv("dist_backend", dist.backend);
-    kv("dist_timeout_s", dist.timeout_s);
-  });
-  section("loss", [&] {
-    kv("seg_weight", train.loss.seg_weight);
-    kv("kp_weight", train.loss.kp_weight);
-    kv("ctr_weight", train.loss.ctr_weight);
-    kv("focal_gamma", train.loss.focal_gamma);
-    kv("symmetry_aware", train.loss.symmetry_aware);
-  });
-  section("eval", [&] {
-    kv("bandwidth_m", eval.pose.mean_shift.bandwidth);
-    kv("centre_filter", eval.pose.centre_filter);
-    kv("centre_filter_factor", eval.pose.centre_filter_factor);
-    kv("min_points", eval.pose.min_points);
-    kv("multi_instance", eval.pose.multi_instance);
-    kv("icp", eval.icp);
-    kv("icp_iterations", eval.icp_options.max_iterations);
-    kv("icp_max_distance_m", eval.icp_options.max_distance_m);
-    kv("min_object_points", eval.min_object_points);
-    kv("max_threshold_m", eval.max_threshold_m);
-    kv("accuracy_threshold_m", eval.accuracy_threshold_m);
-    kv("max_samples", eval.max_samples);
-    kv("overlays", eval.overlays);
-  });
+  // Every other key of the table, "section.name" as a mapping per section.
+  std::string section;
+  std::set<std::string> written;
+  for (const Key& key : KeyTable()) {
+    if (!key.get) continue;
+    const size_t dot = key.name.find('.');
+    const std::string this_section = key.name.substr(0, dot);
+    if (this_section != section) {
+      SYMFM6D_CHECK(written.insert(this_section).second, "ToYaml: the keys of section '",
+                    this_section, "' are not together in the key table");
+      if (!section.empty()) out << YAML::EndMap;
+      section = this_section;
+      out << YAML::Key << section << YAML::Value << YAML::BeginMap;
+    }
+    out << YAML::Key << key.name.substr(dot + 1) << YAML::Value << key.get(*this);
+  }
+  if (!section.empty()) out << YAML::EndMap;
   out << YAML::EndMap;
   return std::string("# Resolved experiment configuration (symfm6d::engine::ExperimentConfig)\n") +
          out.c_str() + "\n";

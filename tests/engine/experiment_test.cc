@@ -3,6 +3,7 @@
 #include "symfm6d/core/check.h"
 
 #include <gtest/gtest.h>
+#include <yaml-cpp/yaml.h>
 
 #include <filesystem>
 #include <fstream>
@@ -109,6 +110,14 @@ TEST(ExperimentConfig, ResolvedYamlRoundTrips) {
   ExperimentConfig again;
   ParseExperimentConfig(yaml, "resolved", "", again);
   EXPECT_EQ(again.ToYaml(), yaml);
+  // Every key is written, under its section.
+  const YAML::Node written = YAML::Load(yaml);
+  for (const std::string& key : ExperimentConfigKeys()) {
+    if (key == "model") continue;  // The whole model section; its keys are model.*.
+    const size_t dot = key.find('.');
+    ASSERT_NE(dot, std::string::npos) << key;
+    EXPECT_TRUE(written[key.substr(0, dot)][key.substr(dot + 1)].IsDefined()) << key;
+  }
   EXPECT_EQ(again.train.epochs, 5);
   EXPECT_TRUE(again.eval.pose.multi_instance);
   EXPECT_EQ(ArchitectureString(again.model), ArchitectureString(config.model));
