@@ -9,7 +9,8 @@
 // variants timed interleaved get one more untimed call each for that, after their timing):
 //  - pose stage per object (mean shift on the centre votes, 8 keypoint clusterings, least-squares
 //    fit), mean shift alone, the exact O(N²) mean shift for contrast, ADD-S / ADD per object;
-//  - preprocessing of a full-size synthetic 1- and 3-view sample (in memory), one core;
+//  - preprocessing of a full-size synthetic 1- and 3-view sample (in memory), one core (OpenCV
+//    is set to one thread for the whole benchmark);
 //  - scene generation: GenerateScene + WriteBopScene of 640×480 FixCam scenes of the built-in
 //    catalogue into a temporary BOP dataset, per view, one thread;
 //  - loading + preprocessing per sample from those files (data::MultiViewDataset::Get: image
@@ -46,6 +47,7 @@
 #include "symfm6d/tensor/tensor.h"
 
 #include <nlohmann/json.hpp>
+#include <opencv2/core.hpp>
 
 #include <algorithm>
 #include <chrono>
@@ -512,6 +514,10 @@ void RunBench(const CommonFlags& common, const BenchFlags& given_flags) {
   SYMFM6D_CHECK(flags.ceiling_matmul >= 16 && flags.ceiling_channels >= 1 &&
                     flags.ceiling_height >= 3 && flags.ceiling_width >= 3,
                 "--ceiling-matmul must be >= 16, the ceiling convolution at least 1 channel, 3x3");
+  // OpenCV's own thread pool (2 threads here) would let the one-core rows (preprocessing, loading,
+  // generation: its bilateral filter, morphology, colour conversions) use every core. The network
+  // rows run on torch's threads, which this does not change.
+  cv::setNumThreads(1);
   namespace fs = std::filesystem;
   const fs::path work_dir =
       flags.work_dir.empty()

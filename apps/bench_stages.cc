@@ -280,7 +280,7 @@ void RunCurves(const CurvesOptions& o) {
     p.sweep = sweep;
     p.views = views;
     p.points_per_view = points;
-    // Preprocessing (one thread: BuildSample does not start any).
+    // Preprocessing, one core (BuildSample starts no threads; symfm6d_bench sets OpenCV's to 1).
     std::mt19937_64 rng(o.seed);
     p.stage = "preprocess";
     p.points_used = points_used;
