@@ -354,12 +354,6 @@ double LongestRay(const MapCamera& cam, double u0, double u1, double v0, double 
   return rho;
 }
 
-// The position of pixel (r, c) of the stride-s grid of a full-resolution map.
-const float* GridPixel(const XyzMap& map, int stride, int r, int c) {
-  return &map.xyz[(static_cast<size_t>(r) * stride * map.width + static_cast<size_t>(c) * stride) *
-                  3];
-}
-
 // r2p of one view through image windows (see BuildFusionIndices): the k nearest pixels of the
 // stride-s grid of `map` (full resolution, with a camera) to every query, nearest first.
 // `pixels` is that grid (map.Downsample(stride).Points()).
@@ -432,10 +426,12 @@ std::vector<int64_t> WindowKnn(const XyzMap& map,
 
 // p2r of one view through a grid of the stage cloud's projections into that view (see
 // BuildFusionIndices): the nearest point of `cloud` to every pixel of the stride-s grid of `map`
-// (full resolution, with a camera), in raster order. Pixels without depth (at the camera centre)
-// and clouds that mostly project outside the image are searched in `cloud_tree`.
+// (full resolution, with a camera), in raster order; `pixels` is that grid
+// (map.Downsample(stride).Points()). Clouds that mostly project outside the image are searched in
+// `cloud_tree`.
 std::vector<int64_t> ProjectedNearest(const XyzMap& map,
                                       int stride,
+                                      const Eigen::Matrix3Xf& pixels,
                                       const Eigen::Matrix3Xf& cloud,
                                       LazyTree& cloud_tree) {
   const MapCamera& cam = *map.camera;
@@ -471,15 +467,7 @@ std::vector<int64_t> ProjectedNearest(const XyzMap& map,
     }
     far.push_back(static_cast<int32_t>(i));
   }
-  auto pixel = [&](int r, int c) { return GridPixel(map, stride, r, c); };
   if (far.size() * 4 > static_cast<size_t>(m)) {  // Mostly outside this view: the tree.
-    Eigen::Matrix3Xf pixels(3, static_cast<Eigen::Index>(grid_w) * grid_h);
-    for (int r = 0; r < grid_h; ++r) {
-      for (int c = 0; c < grid_w; ++c) {
-        pixels.col(static_cast<Eigen::Index>(r) * grid_w + c) =
-            Eigen::Map<const Eigen::Vector3f>(pixel(r, c));
-      }
-    }
     return cloud_tree->Knn(pixels, 1, KdTree::QueryOrder::kAsGiven);
   }
   for (size_t c = 1; c < start.size(); ++c) start[c] += start[c - 1];
@@ -525,7 +513,7 @@ std::vector<int64_t> ProjectedNearest(const XyzMap& map,
   int64_t last_fallback_index = -1;
   for (int r = 0; r < grid_h; ++r) {
     for (int c = 0; c < grid_w; ++c) {
-      const float* x = pixel(r, c);
+      const float* x = pixels.col(static_cast<Eigen::Index>(r) * grid_w + c).data();
       const Eigen::Map<const Eigen::Vector3f> query(x);
       const float z = (cam_from_map * (query - cam.centre)).z();
       int64_t& result = out[static_cast<size_t>(r) * grid_w + c];
@@ -629,7 +617,8 @@ StageFusionIndices StageIndices(const Eigen::Matrix3Xf& cloud,
       out.r2p.push_back(trees->Get(v, stride).tree->Knn(view_points, pixels_per_point));
     }
     if (trees->map(v).camera) {
-      out.p2r.push_back(ProjectedNearest(trees->map(v), stride, cloud, cloud_tree));
+      out.p2r.push_back(
+          ProjectedNearest(trees->map(v), stride, trees->Pixels(v, stride), cloud, cloud_tree));
     } else {
       out.p2r.push_back(cloud_tree->Knn(trees->Pixels(v, stride), 1, KdTree::QueryOrder::kAsGiven));
     }
