@@ -1,3 +1,6 @@
 symfm6d_add_library(symfm6d_preprocess
-  SOURCES depth_fill.cc normals.cc neighbours.cc sampling.cc sample_builder.cc augment.cc
-  DEPS symfm6d_geometry symfm6d::opencv nanoflann::nanoflann)
+  SOURCES depth_fill.cc normals.cc neighbours.cc kdtree.cc sampling.cc sample_builder.cc augment.cc
+  DEPS symfm6d_geometry symfm6d::opencv)
+# The k-d tree's distances must round the same wherever they are computed (seeds, leaves, boxes):
+# no fused multiply-adds, whatever -march a build uses.
+set_source_files_properties(kdtree.cc PROPERTIES COMPILE_OPTIONS -ffp-contract=off)

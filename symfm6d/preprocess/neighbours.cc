@@ -1,7 +1,6 @@
 #include "symfm6d/preprocess/neighbours.h"
 
 #include "symfm6d/core/check.h"
-#include "symfm6d/geometry/kdtree.h"
 
 #include <algorithm>
 #include <cmath>
@@ -10,118 +9,6 @@
 #include <utility>
 
 namespace symfm6d::preprocess {
-namespace {
-
-using CloudAdaptor = geometry::PointColumnsAdaptor<float>;
-using Tree = geometry::KdTree3<float>;
-
-}  // namespace
-
-struct KdTree::Impl {
-  CloudAdaptor adaptor;
-  Tree tree;
-  explicit Impl(const Eigen::Matrix3Xf* points)
-      // Leaves of up to 24 points: measured 10 % faster than 10 for the 16-NN and 1-NN searches of
-      // a full-size sample.
-      : adaptor{points}, tree(3, adaptor, nanoflann::KDTreeSingleIndexAdaptorParams(24)) {
-    tree.buildIndex();
-  }
-};
-
-KdTree::KdTree(const Eigen::Matrix3Xf& points) {
-  SYMFM6D_CHECK(points.cols() >= 1, "KdTree: empty cloud");
-  SYMFM6D_CHECK_FINITE(points, "KdTree: points");
-  impl_ = std::make_unique<Impl>(&points);
-}
-KdTree::~KdTree() = default;
-KdTree::KdTree(KdTree&&) noexcept = default;
-KdTree& KdTree::operator=(KdTree&&) noexcept = default;
-
-int64_t KdTree::size() const { return impl_->adaptor.points->cols(); }
-
-namespace {
-
-// Spreads the low 21 bits of x to every third bit.
-uint64_t SpreadBits(uint64_t x) {
-  x &= 0x1fffff;
-  x = (x | x << 32) & 0x1f00000000ffffULL;
-  x = (x | x << 16) & 0x1f0000ff0000ffULL;
-  x = (x | x << 8) & 0x100f00f00f00f00fULL;
-  x = (x | x << 4) & 0x10c30c30c30c30c3ULL;
-  x = (x | x << 2) & 0x1249249249249249ULL;
-  return x;
-}
-
-// The queries' indices sorted along a Morton (Z-order) curve over their bounding box.
-std::vector<uint32_t> MortonOrder(const Eigen::Matrix3Xf& points) {
-  const Eigen::Vector3f low = points.rowwise().minCoeff();
-  const Eigen::Vector3f extent = (points.rowwise().maxCoeff() - low).cwiseMax(1e-12f);
-  const Eigen::Vector3f scale = Eigen::Vector3f::Constant(2097151.0f).cwiseQuotient(extent);
-  std::vector<std::pair<uint64_t, uint32_t>> keyed(static_cast<size_t>(points.cols()));
-  for (Eigen::Index i = 0; i < points.cols(); ++i) {
-    const Eigen::Vector3f cell = (points.col(i) - low).cwiseProduct(scale);
-    keyed[static_cast<size_t>(i)] = {SpreadBits(static_cast<uint64_t>(cell.x())) |
-                                         SpreadBits(static_cast<uint64_t>(cell.y())) << 1 |
-                                         SpreadBits(static_cast<uint64_t>(cell.z())) << 2,
-                                     static_cast<uint32_t>(i)};
-  }
-  std::sort(keyed.begin(), keyed.end());
-  std::vector<uint32_t> order(keyed.size());
-  for (size_t i = 0; i < keyed.size(); ++i) order[i] = keyed[i].second;
-  return order;
-}
-
-}  // namespace
-
-std::vector<int64_t> KdTree::Knn(const Eigen::Matrix3Xf& queries, int k, QueryOrder order) const {
-  SYMFM6D_CHECK(k >= 1 && k <= size(), "Knn: k = ", k, " but the cloud has ", size(), " points");
-  SYMFM6D_CHECK_FINITE(queries, "Knn: queries");
-  const size_t m = static_cast<size_t>(queries.cols());
-  std::vector<int64_t> out(m * static_cast<size_t>(k));
-  std::vector<uint32_t> visit;
-  if (order == QueryOrder::kSpatial) visit = MortonOrder(queries);
-  const nanoflann::SearchParams params;
-  const Eigen::Matrix3Xf& support = *impl_->adaptor.points;
-  std::vector<uint32_t> indices(k);
-  std::vector<float> distances(k);
-  // The previous query's k neighbours are k candidates for this one: the k-th neighbour of q lies
-  // no farther than the farthest of them. A search started with that (slightly widened) bound
-  // visits the same leaves in the same order as a plain one, less the branches farther than the
-  // bound, and so finds the same points in the same order; should rounding make the bound too
-  // tight (fewer than k found), the query is searched again without one.
-  bool have_previous = false;
-  for (size_t step = 0; step < m; ++step) {
-    const Eigen::Index q =
-        visit.empty() ? static_cast<Eigen::Index>(step) : static_cast<Eigen::Index>(visit[step]);
-    const Eigen::Vector3f query = queries.col(q);
-    nanoflann::KNNResultSet<float, uint32_t> result(k);
-    float bound = 0;
-    if (have_previous) {
-      for (int j = 0; j < k; ++j)
-        bound = std::max(bound, (support.col(indices[j]) - query).squaredNorm());
-    }
-    result.init(indices.data(), distances.data());
-    if (have_previous) distances[k - 1] = bound * 1.0002f + 1e-12f;
-    impl_->tree.findNeighbors(result, query.data(), params);
-    if (!result.full()) {
-      result.init(indices.data(), distances.data());
-      impl_->tree.findNeighbors(result, query.data(), params);
-    }
-    for (int j = 0; j < k; ++j) out[static_cast<size_t>(q) * k + j] = indices[j];
-    have_previous = true;
-  }
-  return out;
-}
-
-int64_t KdTree::NearestWithin(const Eigen::Vector3f& query, float max_squared_distance) const {
-  uint32_t index = 0;
-  float squared = 0;
-  nanoflann::KNNResultSet<float, uint32_t> result(1);
-  result.init(&index, &squared);
-  squared = max_squared_distance;
-  impl_->tree.findNeighbors(result, query.data(), nanoflann::SearchParams());
-  return result.full() ? static_cast<int64_t>(index) : -1;
-}
 
 std::vector<int64_t> KnnSearch(const Eigen::Matrix3Xf& support,
                                const Eigen::Matrix3Xf& queries,
@@ -162,8 +49,8 @@ class LazyTree {
 // nearest to a point lies among its k nearest points whenever any kept point does (all points
 // nearer than the k-th are in the list), so it is the first kept one of the list, found without
 // a search; only points with no kept point among their k neighbours (about (3/4)^16 = 1 % of
-// them for k = 16) are searched in a tree of the kept points. Ties between equally near kept
-// points may resolve differently from a separate 1-NN search; the distance is the same.
+// them for k = 16) are searched in a tree of the kept points. Kept points keep their order, so
+// ties go to the lower index as in a separate 1-NN search.
 std::vector<int64_t> NearestKept(const Eigen::Matrix3Xf& cloud,
                                  const Eigen::Matrix3Xf& kept_points,
                                  LazyTree& kept_tree,
@@ -336,7 +223,8 @@ class TopK {
   std::vector<int64_t> indices_;
 };
 
-// Squared distance in nanoflann's order of operations, so that both searches rank alike.
+// Squared distance in KdTree's (and nanoflann's) order of operations, so that all searches rank
+// alike.
 inline float SquaredDistance(const float* a, const float* b) {
   const float dx = a[0] - b[0], dy = a[1] - b[1], dz = a[2] - b[2];
   return dx * dx + dy * dy + dz * dz;

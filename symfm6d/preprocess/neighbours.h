@@ -13,7 +13,9 @@
 
 namespace symfm6d::preprocess {
 
-/// A k-d tree over a fixed 3×N cloud (exact search; nanoflann, as the references).
+/// A k-d tree over a fixed 3×N cloud (our own, for the preprocessing's many small searches): exact
+/// search, with the squared distances summed as nanoflann (the references' search) sums them, so
+/// that both rank neighbours alike.
 class KdTree {
  public:
   /// `points` must stay alive and unchanged while the tree is used. N >= 1.
@@ -25,18 +27,19 @@ class KdTree {
   int64_t size() const;
   /// How Knn visits the queries (the result is the same either way).
   enum class QueryOrder {
-    kSpatial,  ///< Sorted along a Morton curve first (queries in no particular order).
+    kSpatial,  ///< Sorted along a Morton curve first (queries in no particular order); the
+               ///< tree's own cloud in the tree's order.
     kAsGiven,  ///< Already coherent, e.g. the pixels of an XYZ map in raster order.
   };
-  /// Indices of the k nearest points to every query, nearest first: row-major [M × k], exactly
-  /// what a plain nanoflann search returns (ties included). Each search starts from the bound the
-  /// previous query's neighbours give (triangle inequality), which prunes most of the tree.
-  /// Throws when k is not in [1, N].
+  /// Indices of the k nearest points to every query, nearest first, ties to the lower index:
+  /// row-major [M × k], the same in every query order. Each search starts from the previous
+  /// query's neighbours, whose distances bound it, which prunes most of the tree. Throws when k
+  /// is not in [1, N].
   std::vector<int64_t> Knn(const Eigen::Matrix3Xf& queries,
                            int k,
                            QueryOrder order = QueryOrder::kSpatial) const;
-  /// The nearest point to `query` among those nearer than sqrt(max_squared_distance), or −1
-  /// when there is none (a search that starts from that bound).
+  /// The nearest point to `query` (ties to the lower index) among those nearer than
+  /// sqrt(max_squared_distance), or −1 when there is none (a search that starts from that bound).
   int64_t NearestWithin(const Eigen::Vector3f& query, float max_squared_distance) const;
 
  private:
@@ -126,10 +129,12 @@ struct FusionIndices {
 /// stride-s pixel grid around the point's projection: a pixel whose ray makes the angle θ with
 /// the point's ray lies at least |P − centre|·sin θ from P, which bounds every pixel outside the
 /// window searched so far, and the search stops once the k-th neighbour is nearer than that
-/// bound (exact: the same distances as the k-d tree, ties aside); p2r always uses a k-d tree of
-/// the stage cloud. `maps` are full-resolution XYZ maps in view 0's frame (pixels
-/// without depth keep the position they got from the transform, as the reference does). Encoder
-/// stage i uses the kept points of layer i; decoder stage j uses cld_xyz{num_layers − 1 − j}.
+/// bound (exact: the same distances as the k-d tree, ties aside). p2r searches a grid of the stage
+/// cloud's projections into the view with the same kind of bound, and a k-d tree of the stage
+/// cloud where that bound cannot settle a pixel. `maps` are full-resolution XYZ maps in view 0's
+/// frame (pixels without depth keep the position they got from the transform, as the reference
+/// does). Encoder stage i uses the kept points of layer i; decoder stage j uses cld_xyz{num_layers
+/// − 1 − j}.
 FusionIndices BuildFusionIndices(const PointPyramid& pyramid,
                                  const std::vector<XyzMap>& maps,
                                  const FusionOptions& options = {});

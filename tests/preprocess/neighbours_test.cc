@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
 #include <numeric>
 #include <random>
 
@@ -20,17 +21,20 @@ Eigen::Matrix3Xf RandomCloud(int n, uint32_t seed) {
   return cloud;
 }
 
+// The k nearest by (squared distance, index): ties go to the lower index, as KdTree's do. The
+// distance is summed in KdTree's order, so that both see the same ties.
 std::vector<int64_t> BruteKnn(const Eigen::Matrix3Xf& support,
                               const Eigen::Matrix3Xf& queries,
                               int k) {
   std::vector<int64_t> out;
   for (Eigen::Index q = 0; q < queries.cols(); ++q) {
-    std::vector<int64_t> idx(support.cols());
-    std::iota(idx.begin(), idx.end(), 0);
-    const Eigen::VectorXf d = (support.colwise() - queries.col(q)).colwise().squaredNorm();
-    std::partial_sort(idx.begin(), idx.begin() + k, idx.end(),
-                      [&](int64_t a, int64_t b) { return d(a) < d(b); });
-    out.insert(out.end(), idx.begin(), idx.begin() + k);
+    std::vector<std::pair<float, int64_t>> ranked;
+    for (Eigen::Index i = 0; i < support.cols(); ++i) {
+      const Eigen::Vector3f d = queries.col(q) - support.col(i);
+      ranked.emplace_back(d.x() * d.x() + d.y() * d.y() + d.z() * d.z(), i);
+    }
+    std::partial_sort(ranked.begin(), ranked.begin() + k, ranked.end());
+    for (int j = 0; j < k; ++j) out.push_back(ranked[static_cast<size_t>(j)].second);
   }
   return out;
 }
@@ -43,9 +47,9 @@ TEST(KdTree, KnnEqualsBruteForce) {
   EXPECT_THROW(KnnSearch(Eigen::Matrix3Xf(3, 0), queries, 1), core::Error);
 }
 
-// Each search starts from a bound derived from the previous query, so the visiting order changes
-// every bound; the result must not change, not even among ties. A cloud of repeated points on a
-// grid (wrap-padding and invalid pixels repeat points) has ties everywhere.
+// Each search starts from the previous query's neighbours, so the visiting order changes every
+// bound; the result must not change, not even among ties. A cloud of repeated points on a grid
+// (wrap-padding and invalid pixels repeat points) has ties everywhere: they go to the lower index.
 TEST(KdTree, KnnIsTheSameInEveryQueryOrderIncludingTies) {
   Eigen::Matrix3Xf support(3, 3000);
   for (int i = 0; i < 3000; ++i) {
@@ -57,25 +61,31 @@ TEST(KdTree, KnnIsTheSameInEveryQueryOrderIncludingTies) {
   queries.rightCols(200) = support.leftCols(200);  // Queries on points, exact ties.
   const KdTree tree(support);
   for (const int k : {1, 16}) {
-    const std::vector<int64_t> spatial = tree.Knn(queries, k, KdTree::QueryOrder::kSpatial);
-    const std::vector<int64_t> given = tree.Knn(queries, k, KdTree::QueryOrder::kAsGiven);
-    EXPECT_EQ(spatial, given) << "k = " << k;
-    // One query at a time: no bound at all.
+    const std::vector<int64_t> brute = BruteKnn(support, queries, k);
+    EXPECT_EQ(tree.Knn(queries, k, KdTree::QueryOrder::kSpatial), brute) << "k = " << k;
+    EXPECT_EQ(tree.Knn(queries, k, KdTree::QueryOrder::kAsGiven), brute) << "k = " << k;
+    // One query at a time: no seeds at all.
     std::vector<int64_t> single;
     for (Eigen::Index q = 0; q < queries.cols(); ++q) {
       const std::vector<int64_t> one = tree.Knn(queries.col(q), k);
       single.insert(single.end(), one.begin(), one.end());
     }
-    EXPECT_EQ(spatial, single) << "k = " << k;
-    // And the distances are the true k smallest.
-    const std::vector<int64_t> brute = BruteKnn(support, queries, k);
-    for (size_t i = 0; i < brute.size(); ++i) {
-      const Eigen::Index q = static_cast<Eigen::Index>(i / k);
-      ASSERT_FLOAT_EQ((support.col(spatial[i]) - queries.col(q)).squaredNorm(),
-                      (support.col(brute[i]) - queries.col(q)).squaredNorm())
-          << "query " << q << " neighbour " << i % k;
-    }
+    EXPECT_EQ(single, brute) << "k = " << k;
   }
+  // The cloud searched for itself (in the tree's own order).
+  EXPECT_EQ(tree.Knn(support, 16), BruteKnn(support, support, 16));
+}
+
+TEST(KdTree, NearestWithinIsStrictlyWithinTheBound) {
+  const Eigen::Matrix3Xf support = RandomCloud(400, 7);
+  const KdTree tree(support);
+  const Eigen::Vector3f query(0.01f, -0.02f, 0.03f);
+  const int64_t nearest = BruteKnn(support, query, 1)[0];
+  const Eigen::Vector3f d = query - support.col(nearest);
+  const float squared = d.x() * d.x() + d.y() * d.y() + d.z() * d.z();
+  EXPECT_EQ(tree.NearestWithin(query, std::nextafter(squared, 1.0f)), nearest);
+  EXPECT_EQ(tree.NearestWithin(query, squared), -1);
+  EXPECT_EQ(tree.NearestWithin(query, 1e30f), nearest);
 }
 
 TEST(BuildPointPyramid, SingleViewKeepsTheFirstQuarter) {
@@ -106,6 +116,21 @@ TEST(BuildPointPyramid, StrideSubSamplingKeepsEveryFourthPoint) {
   // Up-sampling indices come from the neighbour lists (with a search for the rest): the same as a
   // plain search.
   for (int i = 0; i < 4; ++i) EXPECT_EQ(p.upsample[i], BruteKnn(p.Kept(i), p.xyz[i], 1)) << i;
+}
+
+// Wrap-padding repeats points: neighbours, pooling and up-sampling indices are then full of ties,
+// which must go to the lower index exactly as a brute-force search sends them.
+TEST(BuildPointPyramid, RepeatedPointsResolveTiesAsABruteForceSearch) {
+  PyramidOptions options;
+  options.stride_sub_sampling = true;
+  const Eigen::Matrix3Xf distinct = RandomCloud(700, 8);
+  Eigen::Matrix3Xf cloud(3, 1024);
+  for (Eigen::Index i = 0; i < cloud.cols(); ++i) cloud.col(i) = distinct.col(i % 700);
+  const PointPyramid p = BuildPointPyramid(cloud, options);
+  for (int i = 0; i < 4; ++i) {
+    EXPECT_EQ(p.neighbours[i], BruteKnn(p.xyz[i], p.xyz[i], 16)) << "layer " << i;
+    EXPECT_EQ(p.upsample[i], BruteKnn(p.Kept(i), p.xyz[i], 1)) << "layer " << i;
+  }
 }
 
 TEST(BuildPointPyramid, BadSizesAreErrors) {
