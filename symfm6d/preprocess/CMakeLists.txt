@@ -4,3 +4,6 @@ symfm6d_add_library(symfm6d_preprocess
 # The k-d tree's distances must round the same wherever they are computed (seeds, leaves, boxes):
 # no fused multiply-adds, whatever -march a build uses.
 set_source_files_properties(kdtree.cc PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
+# The bilateral blur's exp must vectorise; GCC if-converts its clamp only when floating-point
+# comparisons may not trap (nothing here relies on traps; no value changes).
+set_source_files_properties(depth_fill.cc PROPERTIES COMPILE_OPTIONS -fno-trapping-math)

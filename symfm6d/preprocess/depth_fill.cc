@@ -4,7 +4,10 @@
 
 #include <opencv2/imgproc.hpp>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <cstring>
 #include <limits>
 
 namespace symfm6d::preprocess {
@@ -34,7 +37,99 @@ cv::Mat TopMask(const cv::Mat& image, float threshold) {
   return mask;
 }
 
+// exp(x) for x <= 0, within 2e-7 relative (0 below -87), written so that loops over it
+// vectorise: t = x·log2(e) is rounded to an integer n (truncating 1/2 − t >= 1/2, so no call to
+// floor), then exp(x) = 2^n · exp((t − n)·ln 2), the latter a degree-6 Taylor series on
+// |t − n| <= 1/2.
+inline float ExpNonPositive(float x) {
+  x = std::max(x, -87.0f);
+  const float t = x * 1.44269504f;
+  const int32_t n = -static_cast<int32_t>(0.5f - t);
+  const float r = (t - static_cast<float>(n)) * 0.693147181f;
+  const float p =
+      1 + r * (1 + r * (0.5f + r * (1.0f / 6 + r * (1.0f / 24 + r * (1.0f / 120 + r / 720)))));
+  const uint32_t bits = static_cast<uint32_t>(n + 127) << 23;
+  float scale;
+  std::memcpy(&scale, &bits, sizeof scale);
+  return p * scale;
+}
+
+// One tap of a bilateral blur over a row: weights[u] and sums[u] accumulate the tap's weight and
+// weighted value at every pixel u of `centre` (its neighbour under the tap is row[u]).
+// Compiled for AVX-512 and AVX2 too, chosen when the program loads: 4-wide SSE2 is slower than
+// OpenCV's own filter, which BilateralBlur then uses instead.
+#if defined(__GNUC__) && defined(__x86_64__) && defined(__linux__)
+#define SYMFM6D_WIDE_VECTORS 1
+__attribute__((target_clones("avx512f", "avx2", "default")))
+#endif
+void AccumulateTap(
+    const float* __restrict row,
+    const float* __restrict centre,
+    int width,
+    float space_weight,
+    float colour_coefficient,
+    float* __restrict weights,
+    float* __restrict sums) {
+  for (int u = 0; u < width; ++u) {
+    const float value = row[u], difference = value - centre[u];
+    const float weight =
+        space_weight * ExpNonPositive(difference * difference * colour_coefficient);
+    weights[u] += weight;
+    sums[u] += weight * value;
+  }
+}
+
 }  // namespace
+
+cv::Mat BilateralBlur(const cv::Mat& image, int diameter, double sigma_colour, double sigma_space) {
+  SYMFM6D_CHECK(image.type() == CV_32FC1 && !image.empty(),
+                "BilateralBlur: expected a non-empty CV_32F image, got type ", image.type());
+  SYMFM6D_CHECK(sigma_colour > 0 && sigma_space > 0, "BilateralBlur: sigmas must be > 0");
+#ifdef SYMFM6D_WIDE_VECTORS
+  static const bool wide = __builtin_cpu_supports("avx2");
+#else
+  constexpr bool wide = false;
+#endif
+  if (!wide) {
+    cv::Mat out;
+    cv::bilateralFilter(image, out, diameter, sigma_colour, sigma_space);
+    return out;
+  }
+  const int radius = std::max(diameter / 2, 1);
+  cv::Mat padded;
+  cv::copyMakeBorder(image, padded, radius, radius, radius, radius, cv::BORDER_REFLECT_101);
+  const float colour_coefficient = static_cast<float>(-0.5 / (sigma_colour * sigma_colour));
+  // The taps within the radius, in OpenCV's order, with their spatial weights.
+  struct Tap {
+    int dv, du;
+    float weight;
+  };
+  std::vector<Tap> taps;
+  for (int dv = -radius; dv <= radius; ++dv) {
+    for (int du = -radius; du <= radius; ++du) {
+      const double r = std::sqrt(static_cast<double>(dv * dv + du * du));
+      if (r > radius) continue;
+      taps.push_back(
+          {dv, du, static_cast<float>(std::exp(r * r * -0.5 / (sigma_space * sigma_space)))});
+    }
+  }
+  cv::Mat out(image.size(), CV_32F);
+  const int width = image.cols;
+  std::vector<float> sum(static_cast<size_t>(width)), weights(static_cast<size_t>(width));
+  for (int v = 0; v < image.rows; ++v) {
+    const float* centre = padded.ptr<float>(v + radius) + radius;
+    std::fill(sum.begin(), sum.end(), 0.0f);
+    std::fill(weights.begin(), weights.end(), 0.0f);
+    for (const Tap& tap : taps) {
+      AccumulateTap(padded.ptr<float>(v + radius + tap.dv) + radius + tap.du, centre, width,
+                    tap.weight, colour_coefficient, weights.data(), sum.data());
+    }
+    float* destination = out.ptr<float>(v);
+    for (int u = 0; u < width; ++u)
+      destination[u] = sum[static_cast<size_t>(u)] / weights[static_cast<size_t>(u)];
+  }
+  return out;
+}
 
 void DepthFillOptions::Check() const {
   SYMFM6D_CHECK(max_depth > 0, "DepthFillOptions.max_depth must be > 0");
@@ -124,7 +219,7 @@ cv::Mat FillDepthMultiscale(const cv::Mat& depth, const DepthFillOptions& option
   cv::minMaxLoc(s7, &low, &high);
   // A constant image is its own bilateral blur (and OpenCV 4.6 crashes on one).
   if (options.bilateral && high > low) {
-    cv::bilateralFilter(s7, blurred, 5, 0.5, 2.0);
+    blurred = BilateralBlur(s7, 5, 0.5, 2.0);
     CopyWhere(blurred, valid, &s7);
   }
 

@@ -3,6 +3,7 @@
 #include "symfm6d/core/check.h"
 
 #include <gtest/gtest.h>
+#include <opencv2/imgproc.hpp>
 
 #include <random>
 
@@ -58,6 +59,32 @@ TEST(FillDepthMultiscale, PixelsAboveTheTopMaskStayEmpty) {
   DepthFillOptions extrapolate;
   extrapolate.extrapolate = true;
   EXPECT_NEAR(FillDepthMultiscale(depth, extrapolate).at<float>(5, 10), 1.0f, 1e-5);
+}
+
+// What the fill blurs: inverted depths in [0, 3] m with steps, noise, holes (0) and a border.
+TEST(BilateralBlur, MatchesOpenCvsFilter) {
+  cv::Mat image(61, 83, CV_32F);
+  std::mt19937 rng(4);
+  std::uniform_real_distribution<float> unit(0.f, 1.f);
+  for (int v = 0; v < image.rows; ++v) {
+    for (int u = 0; u < image.cols; ++u) {
+      float value = 2.4f - 0.01f * v + ((u / 9 + v / 7) % 3 == 0 ? 0.3f : 0.f) + 0.002f * unit(rng);
+      if (unit(rng) < 0.03f) value = 0.f;
+      image.at<float>(v, u) = value;
+    }
+  }
+  for (const double sigma_colour : {0.5, 0.05}) {
+    cv::Mat expected;
+    cv::bilateralFilter(image, expected, 5, sigma_colour, 2.0);
+    const cv::Mat blurred = BilateralBlur(image, 5, sigma_colour, 2.0);
+    double worst = 0;
+    cv::minMaxLoc(cv::abs(blurred - expected), nullptr, &worst);
+    EXPECT_LT(worst, 2e-5) << "sigma_colour " << sigma_colour;
+    // And it blurs: the noise is smoothed where the surface is flat.
+    EXPECT_NE(cv::countNonZero(blurred != image), 0);
+  }
+  EXPECT_THROW(BilateralBlur(cv::Mat::zeros(4, 4, CV_8U), 5, 0.5, 2.0), core::Error);
+  EXPECT_THROW(BilateralBlur(image, 5, 0.0, 2.0), core::Error);
 }
 
 TEST(FillDepthMultiscale, BadInputsAreErrors) {
