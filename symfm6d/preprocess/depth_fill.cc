@@ -22,21 +22,6 @@ cv::Mat CrossKernel(int size) {
 
 cv::Mat FullKernel(int size) { return cv::Mat::ones(size, size, CV_8U); }
 
-// dst[mask] = src[mask].
-void CopyWhere(const cv::Mat& src, const cv::Mat& mask, cv::Mat* dst) { src.copyTo(*dst, mask); }
-
-// Pixels above the first valid pixel of their column are outside the top mask (0).
-cv::Mat TopMask(const cv::Mat& image, float threshold) {
-  cv::Mat mask(image.size(), CV_8U, cv::Scalar(1));
-  for (int col = 0; col < image.cols; ++col) {
-    int top = 0;
-    while (top < image.rows && !(image.at<float>(top, col) > threshold)) ++top;
-    if (top == image.rows) top = 0;  // No valid pixel: numpy's argmax gives 0.
-    for (int row = 0; row < top; ++row) mask.at<uint8_t>(row, col) = 0;
-  }
-  return mask;
-}
-
 // exp(x) for x <= 0, within 2e-7 relative (0 below -87), written so that loops over it
 // vectorise: t = x·log2(e) is rounded to an integer n (truncating 1/2 − t >= 1/2, so no call to
 // floor), then exp(x) = 2^n · exp((t − n)·ln 2), the latter a degree-6 Taylor series on
@@ -143,89 +128,139 @@ cv::Mat FillDepthMultiscale(const cv::Mat& depth, const DepthFillOptions& option
   SYMFM6D_CHECK(!depth.empty(), "FillDepthMultiscale: empty depth image");
   SYMFM6D_CHECK(depth.type() == CV_32FC1,
                 "FillDepthMultiscale: expected a CV_32F depth image, got type ", depth.type());
+  // The element-wise steps between OpenCV's filters run as single passes over the image (each
+  // of OpenCV's comparisons, masks and masked copies is a pass of its own).
   const float threshold = static_cast<float>(options.valid_threshold);
   const float max_depth = static_cast<float>(options.max_depth);
-  cv::Mat d = depth.clone();
-  cv::patchNaNs(d, 0.0);  // NaN → missing.
-  d.setTo(0.f, d < 0.f);
-  d.setTo(0.f, d > std::numeric_limits<float>::max());  // +inf → missing.
-
-  const cv::Mat near = (d > threshold) & (d <= options.near_limit);
-  const cv::Mat medium = (d > options.near_limit) & (d <= options.medium_limit);
-  const cv::Mat far = d > options.medium_limit;
-
-  // Invert the valid depths so that dilation (a max filter) favours near surfaces.
-  cv::Mat inverted = d.clone();
-  cv::Mat inverted_values = max_depth - d;
-  CopyWhere(inverted_values, d > threshold, &inverted);
-
-  cv::Mat dilated_far, dilated_medium, dilated_near, zeros = cv::Mat::zeros(d.size(), CV_32F);
-  cv::Mat masked;
-  zeros.copyTo(masked);
-  inverted.copyTo(masked, far);
-  cv::dilate(masked, dilated_far, CrossKernel(3));
-  zeros.copyTo(masked);
-  inverted.copyTo(masked, medium);
-  cv::dilate(masked, dilated_medium, CrossKernel(5));
-  zeros.copyTo(masked);
-  inverted.copyTo(masked, near);
-  cv::dilate(masked, dilated_near, CrossKernel(7));
-
-  cv::Mat s2 = inverted.clone();
-  CopyWhere(dilated_far, dilated_far > threshold, &s2);
-  CopyWhere(dilated_medium, dilated_medium > threshold, &s2);
-  CopyWhere(dilated_near, dilated_near > threshold, &s2);
-
-  cv::Mat s3;
-  cv::morphologyEx(s2, s3, cv::MORPH_CLOSE, FullKernel(5));
-
-  cv::Mat s4 = s3.clone(), blurred;
-  cv::medianBlur(s3, blurred, 5);
-  CopyWhere(blurred, s3 > threshold, &s4);
-
-  cv::Mat top_mask = TopMask(s4, threshold);
-  cv::Mat empty = (s4 <= threshold) & (top_mask > 0);
-  cv::Mat dilated;
-  cv::dilate(s4, dilated, FullKernel(9));
-  cv::Mat s5 = s4.clone();
-  CopyWhere(dilated, empty, &s5);
-
-  cv::Mat s6 = s5.clone();
-  top_mask = cv::Mat(d.size(), CV_8U, cv::Scalar(1));
-  for (int col = 0; col < s5.cols; ++col) {
-    int top = 0;
-    while (top < s5.rows && !(s5.at<float>(top, col) > threshold)) ++top;
-    if (top == s5.rows) top = 0;
-    for (int row = 0; row < top; ++row) {
-      if (options.extrapolate) {
-        s6.at<float>(row, col) = s5.at<float>(top, col);
-      } else {
-        top_mask.at<uint8_t>(row, col) = 0;
-      }
+  const float near_limit = static_cast<float>(options.near_limit);
+  const float medium_limit = static_cast<float>(options.medium_limit);
+  const int rows = depth.rows, cols = depth.cols;
+  const cv::Size size = depth.size();
+  // Invert the valid depths (NaN, negative and infinite ones are missing: 0) so that dilation (a
+  // max filter) favours near surfaces, and split them by depth bin.
+  cv::Mat inverted(size, CV_32F), far(size, CV_32F), medium(size, CV_32F), near(size, CV_32F);
+  for (int v = 0; v < rows; ++v) {
+    const float* in = depth.ptr<float>(v);
+    float* inv = inverted.ptr<float>(v);
+    float *f = far.ptr<float>(v), *m = medium.ptr<float>(v), *n = near.ptr<float>(v);
+    for (int u = 0; u < cols; ++u) {
+      float d = in[u];
+      if (!(d >= 0) || d > std::numeric_limits<float>::max()) d = 0;
+      const float value = d > threshold ? max_depth - d : d;
+      inv[u] = value;
+      f[u] = d > medium_limit ? value : 0.f;
+      m[u] = d > near_limit && d <= medium_limit ? value : 0.f;
+      n[u] = d > threshold && d <= near_limit ? value : 0.f;
+    }
+  }
+  // Dilate each bin (far to near: 3×3, 5×5, 7×7 crosses); nearer bins win where they reach.
+  cv::dilate(far, far, CrossKernel(3));
+  cv::dilate(medium, medium, CrossKernel(5));
+  cv::dilate(near, near, CrossKernel(7));
+  cv::Mat s2(size, CV_32F);
+  for (int v = 0; v < rows; ++v) {
+    const float *f = far.ptr<float>(v), *m = medium.ptr<float>(v), *n = near.ptr<float>(v);
+    const float* inv = inverted.ptr<float>(v);
+    float* out = s2.ptr<float>(v);
+    for (int u = 0; u < cols; ++u) {
+      out[u] = n[u] > threshold ? n[u] : m[u] > threshold ? m[u] : f[u] > threshold ? f[u] : inv[u];
     }
   }
 
-  cv::Mat s7 = s6.clone();
-  for (int i = 0; i < 6; ++i) {
-    empty = (s7 < threshold) & (top_mask > 0);
-    if (cv::countNonZero(empty) == 0) break;  // Nothing left to fill: the rest would be no-ops.
-    cv::dilate(s7, dilated, FullKernel(5));
-    CopyWhere(dilated, empty, &s7);
+  cv::Mat s3, blurred;
+  cv::morphologyEx(s2, s3, cv::MORPH_CLOSE, FullKernel(5));
+  cv::medianBlur(s3, blurred, 5);
+  cv::Mat& s4 = s3;  // Median where valid.
+  for (int v = 0; v < rows; ++v) {
+    const float* b = blurred.ptr<float>(v);
+    float* out = s4.ptr<float>(v);
+    for (int u = 0; u < cols; ++u) {
+      if (out[u] > threshold) out[u] = b[u];
+    }
   }
+
+  // top[u]: the row of column u's first valid pixel (0 if it has none, as numpy's argmax).
+  std::vector<int> top(static_cast<size_t>(cols));
+  auto find_tops = [&](const cv::Mat& image) {
+    for (int u = 0; u < cols; ++u) {
+      int row = 0;
+      while (row < rows && !(image.at<float>(row, u) > threshold)) ++row;
+      top[static_cast<size_t>(u)] = row == rows ? 0 : row;
+    }
+  };
+  // Empty pixels below the top take the 9×9 dilation.
+  find_tops(s4);
+  cv::Mat dilated;
+  cv::dilate(s4, dilated, FullKernel(9));
+  cv::Mat& s5 = s4;
+  for (int v = 0; v < rows; ++v) {
+    const float* dil = dilated.ptr<float>(v);
+    float* out = s5.ptr<float>(v);
+    for (int u = 0; u < cols; ++u) {
+      if (out[u] <= threshold && v >= top[static_cast<size_t>(u)]) out[u] = dil[u];
+    }
+  }
+
+  // Above each column's new top: extrapolated, or outside the image's mask (top stays).
+  find_tops(s5);
+  cv::Mat& s7 = s5;
+  if (options.extrapolate) {
+    for (int u = 0; u < cols; ++u) {
+      const int first = top[static_cast<size_t>(u)];
+      for (int v = 0; v < first; ++v) s7.at<float>(v, u) = s7.at<float>(first, u);
+      top[static_cast<size_t>(u)] = 0;
+    }
+  }
+  // Up to six 5×5 dilations into the pixels still empty below the top.
+  for (int i = 0; i < 6; ++i) {
+    bool any_empty = false;
+    for (int v = 0; v < rows && !any_empty; ++v) {
+      const float* row = s7.ptr<float>(v);
+      for (int u = 0; u < cols; ++u) {
+        if (row[u] < threshold && v >= top[static_cast<size_t>(u)]) {
+          any_empty = true;
+          break;
+        }
+      }
+    }
+    if (!any_empty) break;  // Nothing left to fill: the rest would be no-ops.
+    cv::dilate(s7, dilated, FullKernel(5));
+    for (int v = 0; v < rows; ++v) {
+      const float* dil = dilated.ptr<float>(v);
+      float* out = s7.ptr<float>(v);
+      for (int u = 0; u < cols; ++u) {
+        if (out[u] < threshold && v >= top[static_cast<size_t>(u)]) out[u] = dil[u];
+      }
+    }
+  }
+  // A 5×5 median and the bilateral blur where valid (below the top), then invert back.
   cv::medianBlur(s7, blurred, 5);
-  const cv::Mat valid = (s7 > threshold) & (top_mask > 0);
-  CopyWhere(blurred, valid, &s7);
+  cv::Mat valid(size, CV_8U);
+  for (int v = 0; v < rows; ++v) {
+    const float* b = blurred.ptr<float>(v);
+    float* out = s7.ptr<float>(v);
+    uint8_t* ok = valid.ptr<uint8_t>(v);
+    for (int u = 0; u < cols; ++u) {
+      ok[u] = out[u] > threshold && v >= top[static_cast<size_t>(u)];
+      if (ok[u]) out[u] = b[u];
+    }
+  }
   double low = 0, high = 0;
   cv::minMaxLoc(s7, &low, &high);
   // A constant image is its own bilateral blur (and OpenCV 4.6 crashes on one).
-  if (options.bilateral && high > low) {
-    blurred = BilateralBlur(s7, 5, 0.5, 2.0);
-    CopyWhere(blurred, valid, &s7);
+  const bool bilateral = options.bilateral && high > low;
+  if (bilateral) blurred = BilateralBlur(s7, 5, 0.5, 2.0);
+  cv::Mat out(size, CV_32F);
+  for (int v = 0; v < rows; ++v) {
+    const float* b = blurred.ptr<float>(v);
+    const float* in = s7.ptr<float>(v);
+    const uint8_t* ok = valid.ptr<uint8_t>(v);
+    float* o = out.ptr<float>(v);
+    for (int u = 0; u < cols; ++u) {
+      const float value = bilateral && ok[u] ? b[u] : in[u];
+      o[u] = value > threshold ? max_depth - value : value;
+    }
   }
-
-  cv::Mat out = s7.clone();
-  inverted_values = max_depth - s7;
-  CopyWhere(inverted_values, s7 > threshold, &out);
   return out;
 }
 
