@@ -82,6 +82,18 @@ class PixelNormals {
   const double fx_, fy_, cx_, cy_;
 };
 
+// The median of 9 values without a branch: Paeth's 19-comparator network (Graphics Gems, 1990).
+float Median9(float* p) {
+  auto sort = [p](int a, int b) {
+    const float low = std::min(p[a], p[b]), high = std::max(p[a], p[b]);
+    p[a] = low, p[b] = high;
+  };
+  sort(1, 2), sort(4, 5), sort(7, 8), sort(0, 1), sort(3, 4), sort(6, 7), sort(1, 2);
+  sort(4, 5), sort(7, 8), sort(0, 3), sort(5, 8), sort(4, 7), sort(3, 6), sort(1, 4);
+  sort(2, 5), sort(4, 7), sort(4, 2), sort(6, 4), sort(4, 2);
+  return p[4];
+}
+
 cv::Mat FloatDepth(const cv::Mat& depth_mm,
                    const geometry::PinholeCamera& camera,
                    const NormalOptions& options) {
@@ -152,10 +164,7 @@ std::vector<Eigen::Vector3f> ComputeNormalsAt(const cv::Mat& depth_mm,
         for (int c = 0; c < 3; ++c) channel[c][j] = n[c];
       }
     }
-    for (int c = 0; c < 3; ++c) {
-      std::nth_element(channel[c], channel[c] + 4, channel[c] + 9);
-      out[i][c] = channel[c][4];
-    }
+    for (int c = 0; c < 3; ++c) out[i][c] = Median9(channel[c]);
   }
   return out;
 }

@@ -3,6 +3,7 @@
 #include "symfm6d/core/check.h"
 
 #include <algorithm>
+#include <random>
 
 namespace symfm6d::preprocess {
 
@@ -21,10 +22,13 @@ std::optional<std::vector<int32_t>> SampleViewPixels(const std::vector<int32_t>&
   std::vector<int32_t> chosen;
   chosen.reserve(wanted);
   if (n > wanted) {
-    // A random subset in pixel order (the reference's shuffled 0/1 mask).
+    // A uniformly random subset in pixel order (the reference shuffles a 0/1 mask): Floyd's
+    // algorithm draws it with one random number per chosen pixel, not one per valid pixel.
     std::vector<uint8_t> keep(n, 0);
-    std::fill(keep.begin(), keep.begin() + wanted, 1);
-    std::shuffle(keep.begin(), keep.end(), rng);
+    for (size_t j = n - wanted; j < n; ++j) {
+      const size_t t = std::uniform_int_distribution<size_t>(0, j)(rng);
+      keep[keep[t] ? j : t] = 1;
+    }
     for (size_t i = 0; i < n; ++i) {
       if (keep[i]) chosen.push_back(valid_pixels[i]);
     }

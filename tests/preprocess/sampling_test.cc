@@ -7,7 +7,9 @@
 
 #include <algorithm>
 #include <numeric>
+#include <optional>
 #include <set>
+#include <vector>
 
 namespace symfm6d::preprocess {
 namespace {
@@ -24,6 +26,24 @@ TEST(SampleViewPixels, RandomSubsetWithoutRepeats) {
   EXPECT_EQ(std::set<int32_t>(chosen->begin(), chosen->end()).size(), 1280u);
   EXPECT_FALSE(std::is_sorted(chosen->begin(), chosen->end()));  // Shuffled.
   for (int32_t p : *chosen) EXPECT_TRUE(p >= 100 && p < 5100);
+}
+
+// Every valid pixel is equally likely to be chosen: 20,000 draws of 10 of 50 pixels choose each
+// 4,000 times, give or take 4 standard deviations (57).
+TEST(SampleViewPixels, EveryPixelIsEquallyLikely) {
+  std::vector<int32_t> valid(50);
+  std::iota(valid.begin(), valid.end(), 0);
+  PointSamplingOptions options;
+  options.points_per_view = 10;
+  options.min_points = 1;
+  std::mt19937_64 rng(6);
+  std::vector<int> count(50, 0);
+  for (int draw = 0; draw < 20000; ++draw) {
+    const std::optional<std::vector<int32_t>> chosen = SampleViewPixels(valid, options, rng);
+    ASSERT_TRUE(chosen.has_value());
+    for (const int32_t p : *chosen) ++count[p];
+  }
+  for (int p = 0; p < 50; ++p) EXPECT_NEAR(count[p], 4000, 230) << "pixel " << p;
 }
 
 TEST(SampleViewPixels, WrapPadsWhenThereAreFewValidPixels) {
