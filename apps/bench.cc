@@ -55,6 +55,7 @@
 #include <filesystem>
 #include <functional>
 #include <iostream>
+#include <optional>
 
 #include "apps/bench_stages.h"
 #include "apps/common/app.h"
@@ -638,9 +639,28 @@ void RunBench(const CommonFlags& common, const BenchFlags& given_flags) {
   }
   results.push_back(TimeIt("  of which depth filling, 1 view", 1, preprocess_runs,
                            [&] { preprocess::FillDepthMultiscale(views[0].depth); }));
-  const cv::Mat depth_mm = views[0].depth * 1000.0;
-  results.push_back(TimeIt("  of which normals, 1 view", 1, preprocess_runs,
-                           [&] { preprocess::ComputeNormals(depth_mm, views[0].camera); }));
+  {
+    // What a sample fits normals at: its sampled pixels of the filled depth.
+    const cv::Mat depth_mm = preprocess::FillDepthMultiscale(views[0].depth) * 1000.0;
+    std::vector<int32_t> valid;
+    for (int p = 0; p < depth_mm.rows * depth_mm.cols; ++p) {
+      if (depth_mm.ptr<float>()[p] > 0) valid.push_back(p);
+    }
+    std::mt19937_64 rng(2);
+    const std::vector<int32_t> pixels =
+        preprocess::SampleViewPixels(valid, sample_options.sampling, rng).value();
+    results.push_back(
+        TimeIt("  of which normals at the sampled pixels, 1 view", 1, preprocess_runs,
+               [&] { preprocess::ComputeNormalsAt(depth_mm, views[0].camera, pixels); }));
+    rng.seed(1);
+    const std::optional<preprocess::Sample> sample =
+        preprocess::BuildSample(views, {box}, sample_options, rng);
+    preprocess::PyramidOptions pyramid = sample_options.pyramid;
+    pyramid.stride_sub_sampling = true;
+    results.push_back(
+        TimeIt("  of which point pyramid (16-NN of every layer), 3 views", 1, preprocess_runs,
+               [&] { preprocess::BuildPointPyramid(sample.value().points, pyramid); }));
+  }
 
   if (!flags.skip_generation) {
     BenchGenerationAndLoading(flags, (work_dir / "bop").string(), common.seed, &results);
