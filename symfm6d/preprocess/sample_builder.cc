@@ -69,7 +69,12 @@ std::optional<Sample> BuildSample(const std::vector<ViewInput>& views,
     const Eigen::Vector3f t = cam0_from_camv[v].translation().cast<float>();
     Eigen::Map<Eigen::Matrix3Xf> xyz_points(xyz.data(), 3,
                                             static_cast<Eigen::Index>(width) * height);
+    // Column by column: Eigen's general product (R * xyz_points) is 20× slower for a 3×3 times
+    // a 3×N.
+    for (Eigen::Index p = 0; p < xyz_points.cols(); ++p)
+      xyz_points.col(p) = R * xyz_points.col(p) + t;
     std::vector<int32_t> valid;
+    valid.reserve(static_cast<size_t>(width) * height);
     for (int p = 0; p < width * height; ++p) {
       if (depth_view.data[p] > 1e-6f) valid.push_back(p);
     }
@@ -87,7 +92,7 @@ std::optional<Sample> BuildSample(const std::vector<ViewInput>& views,
     for (int i = 0; i < n; ++i) {
       const int32_t p = (*chosen)[i];
       const Eigen::Index col = static_cast<Eigen::Index>(v) * n + i;
-      const Eigen::Vector3f point = R * xyz_points.col(p) + t;
+      const Eigen::Vector3f point = xyz_points.col(p);
       const cv::Vec3b colour = view.rgb.at<cv::Vec3b>(p / width, p % width);
       sample.points.col(col) = point;
       sample.features.block<3, 1>(0, col) = point;
@@ -96,7 +101,6 @@ std::optional<Sample> BuildSample(const std::vector<ViewInput>& views,
       if (!view.object_index.empty())
         object_of_point[col] = view.object_index.at<int32_t>(p / width, p % width);
     }
-    xyz_points = (R * xyz_points).colwise() + t;
     maps[v].width = width;
     maps[v].height = height;
     maps[v].xyz = std::move(xyz);

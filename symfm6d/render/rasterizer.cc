@@ -186,8 +186,7 @@ void DrawFace(const Eigen::Matrix3Xd& cam_vertices,
 }
 
 Eigen::Matrix3Xd ToCamera(const geometry::Rigid3d& cam_from_obj, const RenderMesh& mesh) {
-  return (cam_from_obj.rotation() * mesh.vertices.cast<double>()).colwise() +
-         cam_from_obj.translation();
+  return cam_from_obj * Eigen::Matrix3Xd(mesh.vertices.cast<double>());
 }
 
 // Bilinear RGB lookup with wrapping, mesh.h's UV convention; values in [0, 255].
