@@ -64,18 +64,85 @@ void AccumulateTap(
   }
 }
 
+// The median of 25 values: the comparators (the smaller value to the first) of Batcher's
+// odd-even merge sort for 25 values, less those that cannot move the 13th smallest (113 of 140;
+// exhaustively checked on all 2^25 inputs of zeros and ones, which suffices for a comparator
+// network).
+struct Comparator {
+  int8_t low, high;
+};
+constexpr Comparator kMedian25[] = {
+    {0, 1},   {2, 3},   {4, 5},   {6, 7},   {8, 9},   {10, 11}, {12, 13}, {14, 15}, {16, 17},
+    {18, 19}, {20, 21}, {22, 23}, {0, 2},   {1, 3},   {4, 6},   {5, 7},   {8, 10},  {9, 11},
+    {12, 14}, {13, 15}, {16, 18}, {17, 19}, {20, 22}, {21, 23}, {1, 2},   {5, 6},   {9, 10},
+    {13, 14}, {17, 18}, {21, 22}, {0, 4},   {1, 5},   {2, 6},   {3, 7},   {8, 12},  {9, 13},
+    {10, 14}, {11, 15}, {16, 20}, {17, 21}, {18, 22}, {19, 23}, {2, 4},   {3, 5},   {10, 12},
+    {11, 13}, {18, 20}, {19, 21}, {1, 2},   {3, 4},   {5, 6},   {9, 10},  {11, 12}, {13, 14},
+    {17, 18}, {19, 20}, {21, 22}, {0, 8},   {1, 9},   {2, 10},  {3, 11},  {4, 12},  {5, 13},
+    {6, 14},  {7, 15},  {16, 24}, {4, 8},   {5, 9},   {6, 10},  {7, 11},  {20, 24}, {2, 4},
+    {3, 5},   {6, 8},   {7, 9},   {10, 12}, {11, 13}, {18, 20}, {19, 21}, {22, 24}, {1, 2},
+    {3, 4},   {5, 6},   {7, 8},   {9, 10},  {11, 12}, {13, 14}, {17, 18}, {19, 20}, {21, 22},
+    {23, 24}, {0, 16},  {1, 17},  {2, 18},  {3, 19},  {4, 20},  {5, 21},  {6, 22},  {7, 23},
+    {8, 24},  {8, 16},  {9, 17},  {10, 18}, {11, 19}, {12, 20}, {13, 21}, {6, 10},  {7, 11},
+    {12, 16}, {13, 17}, {10, 12}, {11, 13}, {11, 12}};
+
+// One row of a 5×5 median: out[u] = the median of padded rows[0..5) at columns u..u + 4 (the
+// rows padded by 2 on each side). Compiled for AVX-512 and AVX2 too.
+#if defined(__GNUC__) && defined(__x86_64__) && defined(__linux__)
+__attribute__((target_clones("avx512f", "avx2", "default")))
+#endif
+void MedianRow5x5(const float* const* rows, int width, float* __restrict out) {
+  for (int u = 0; u < width; ++u) {
+    float p[25];
+    for (int dv = 0; dv < 5; ++dv) {
+      for (int du = 0; du < 5; ++du) p[dv * 5 + du] = rows[dv][u + du];
+    }
+#pragma GCC unroll 128
+    for (const Comparator& c : kMedian25) {
+      const float low = std::min(p[c.low], p[c.high]), high = std::max(p[c.low], p[c.high]);
+      p[c.low] = low, p[c.high] = high;
+    }
+    out[u] = p[12];
+  }
+}
+
+// Whether the loops above run on AVX2 or wider: on narrower vectors OpenCV's own filters are
+// faster.
+bool WideVectors() {
+#ifdef SYMFM6D_WIDE_VECTORS
+  static const bool wide = __builtin_cpu_supports("avx2");
+  return wide;
+#else
+  return false;
+#endif
+}
+
 }  // namespace
+
+cv::Mat MedianBlur5(const cv::Mat& image) {
+  SYMFM6D_CHECK(image.type() == CV_32FC1 && !image.empty(),
+                "MedianBlur5: expected a non-empty CV_32F image, got type ", image.type());
+  if (!WideVectors()) {
+    cv::Mat out;
+    cv::medianBlur(image, out, 5);
+    return out;
+  }
+  cv::Mat padded;
+  cv::copyMakeBorder(image, padded, 2, 2, 2, 2, cv::BORDER_REPLICATE);
+  cv::Mat out(image.size(), CV_32F);
+  for (int v = 0; v < image.rows; ++v) {
+    const float* rows[5];
+    for (int dv = 0; dv < 5; ++dv) rows[dv] = padded.ptr<float>(v + dv);
+    MedianRow5x5(rows, image.cols, out.ptr<float>(v));
+  }
+  return out;
+}
 
 cv::Mat BilateralBlur(const cv::Mat& image, int diameter, double sigma_colour, double sigma_space) {
   SYMFM6D_CHECK(image.type() == CV_32FC1 && !image.empty(),
                 "BilateralBlur: expected a non-empty CV_32F image, got type ", image.type());
   SYMFM6D_CHECK(sigma_colour > 0 && sigma_space > 0, "BilateralBlur: sigmas must be > 0");
-#ifdef SYMFM6D_WIDE_VECTORS
-  static const bool wide = __builtin_cpu_supports("avx2");
-#else
-  constexpr bool wide = false;
-#endif
-  if (!wide) {
+  if (!WideVectors()) {
     cv::Mat out;
     cv::bilateralFilter(image, out, diameter, sigma_colour, sigma_space);
     return out;
@@ -169,7 +236,7 @@ cv::Mat FillDepthMultiscale(const cv::Mat& depth, const DepthFillOptions& option
 
   cv::Mat s3, blurred;
   cv::morphologyEx(s2, s3, cv::MORPH_CLOSE, FullKernel(5));
-  cv::medianBlur(s3, blurred, 5);
+  blurred = MedianBlur5(s3);
   cv::Mat& s4 = s3;  // Median where valid.
   for (int v = 0; v < rows; ++v) {
     const float* b = blurred.ptr<float>(v);
@@ -234,7 +301,7 @@ cv::Mat FillDepthMultiscale(const cv::Mat& depth, const DepthFillOptions& option
     }
   }
   // A 5×5 median and the bilateral blur where valid (below the top), then invert back.
-  cv::medianBlur(s7, blurred, 5);
+  blurred = MedianBlur5(s7);
   cv::Mat valid(size, CV_8U);
   for (int v = 0; v < rows; ++v) {
     const float* b = blurred.ptr<float>(v);

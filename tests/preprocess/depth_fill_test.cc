@@ -87,6 +87,25 @@ TEST(BilateralBlur, MatchesOpenCvsFilter) {
   EXPECT_THROW(BilateralBlur(image, 5, 0.0, 2.0), core::Error);
 }
 
+// The same values as OpenCV's, border included, on noise with holes and repeated values.
+TEST(MedianBlur5, EqualsOpenCvsMedian) {
+  std::mt19937 rng(8);
+  std::uniform_real_distribution<float> unit(0.f, 1.f);
+  for (const cv::Size size : {cv::Size(83, 61), cv::Size(5, 5), cv::Size(17, 3)}) {
+    cv::Mat image(size, CV_32F);
+    for (int v = 0; v < image.rows; ++v) {
+      for (int u = 0; u < image.cols; ++u) {
+        const float value = unit(rng);
+        image.at<float>(v, u) = value < 0.1f ? 0.f : value < 0.2f ? 1.f : value;
+      }
+    }
+    cv::Mat expected;
+    cv::medianBlur(image, expected, 5);
+    EXPECT_EQ(cv::countNonZero(MedianBlur5(image) != expected), 0) << size;
+  }
+  EXPECT_THROW(MedianBlur5(cv::Mat::zeros(4, 4, CV_8U)), core::Error);
+}
+
 TEST(FillDepthMultiscale, BadInputsAreErrors) {
   EXPECT_THROW(FillDepthMultiscale(cv::Mat()), core::Error);
   EXPECT_THROW(FillDepthMultiscale(cv::Mat::zeros(4, 4, CV_16U)), core::Error);
