@@ -22,6 +22,15 @@ cv::Mat CrossKernel(int size) {
 
 cv::Mat FullKernel(int size) { return cv::Mat::ones(size, size, CV_8U); }
 
+// The bilateral blur's and the median's row loops are compiled for AVX-512 and AVX2 too, chosen
+// when the program loads; on narrower vectors OpenCV's own filters are faster (WideVectors).
+#if defined(__GNUC__) && defined(__x86_64__) && defined(__linux__)
+#define SYMFM6D_WIDE_VECTORS 1
+#define SYMFM6D_VECTOR_CLONES __attribute__((target_clones("avx512f", "avx2", "default")))
+#else
+#define SYMFM6D_VECTOR_CLONES
+#endif
+
 // exp(x) for x <= 0, within 2e-7 relative (0 below -87), written so that loops over it
 // vectorise: t = x·log2(e) is rounded to an integer n (truncating 1/2 − t >= 1/2, so no call to
 // floor), then exp(x) = 2^n · exp((t − n)·ln 2), the latter a degree-6 Taylor series on
@@ -41,20 +50,13 @@ inline float ExpNonPositive(float x) {
 
 // One tap of a bilateral blur over a row: weights[u] and sums[u] accumulate the tap's weight and
 // weighted value at every pixel u of `centre` (its neighbour under the tap is row[u]).
-// Compiled for AVX-512 and AVX2 too, chosen when the program loads: 4-wide SSE2 is slower than
-// OpenCV's own filter, which BilateralBlur then uses instead.
-#if defined(__GNUC__) && defined(__x86_64__) && defined(__linux__)
-#define SYMFM6D_WIDE_VECTORS 1
-__attribute__((target_clones("avx512f", "avx2", "default")))
-#endif
-void AccumulateTap(
-    const float* __restrict row,
-    const float* __restrict centre,
-    int width,
-    float space_weight,
-    float colour_coefficient,
-    float* __restrict weights,
-    float* __restrict sums) {
+SYMFM6D_VECTOR_CLONES void AccumulateTap(const float* __restrict row,
+                                         const float* __restrict centre,
+                                         int width,
+                                         float space_weight,
+                                         float colour_coefficient,
+                                         float* __restrict weights,
+                                         float* __restrict sums) {
   for (int u = 0; u < width; ++u) {
     const float value = row[u], difference = value - centre[u];
     const float weight =
@@ -87,11 +89,10 @@ constexpr Comparator kMedian25[] = {
     {12, 16}, {13, 17}, {10, 12}, {11, 13}, {11, 12}};
 
 // One row of a 5×5 median: out[u] = the median of padded rows[0..5) at columns u..u + 4 (the
-// rows padded by 2 on each side). Compiled for AVX-512 and AVX2 too.
-#if defined(__GNUC__) && defined(__x86_64__) && defined(__linux__)
-__attribute__((target_clones("avx512f", "avx2", "default")))
-#endif
-void MedianRow5x5(const float* const* rows, int width, float* __restrict out) {
+// rows padded by 2 on each side).
+SYMFM6D_VECTOR_CLONES void MedianRow5x5(const float* const* rows,
+                                        int width,
+                                        float* __restrict out) {
   for (int u = 0; u < width; ++u) {
     float p[25];
     for (int dv = 0; dv < 5; ++dv) {
@@ -106,8 +107,7 @@ void MedianRow5x5(const float* const* rows, int width, float* __restrict out) {
   }
 }
 
-// Whether the loops above run on AVX2 or wider: on narrower vectors OpenCV's own filters are
-// faster.
+// Whether the loops above run on AVX2 or wider.
 bool WideVectors() {
 #ifdef SYMFM6D_WIDE_VECTORS
   static const bool wide = __builtin_cpu_supports("avx2");
