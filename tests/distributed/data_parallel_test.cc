@@ -132,7 +132,7 @@ TEST(DataParallel, TwoRanksEndEqualToOneProcessOnTheSameGlobalBatches) {
   const double diff = MaxDifference(single, rank0);
   std::printf("%d steps: parameters moved up to %.3g; two ranks vs one process: %.3g\n", steps,
               change, diff);
-  EXPECT_GT(change, 5e-4);
+  EXPECT_GT(change, 1e-4);  // Ten times the tolerance below at least (about 5e-4 with these data).
   EXPECT_LE(diff, 1e-5);
 }
 
