@@ -1,6 +1,7 @@
 #include "symfm6d/preprocess/depth_fill.h"
 
 #include "symfm6d/core/check.h"
+#include "symfm6d/core/vector_clones.h"
 
 #include <opencv2/imgproc.hpp>
 
@@ -22,14 +23,8 @@ cv::Mat CrossKernel(int size) {
 
 cv::Mat FullKernel(int size) { return cv::Mat::ones(size, size, CV_8U); }
 
-// The bilateral blur's and the median's row loops are compiled for AVX-512 and AVX2 too, chosen
-// when the program loads; on narrower vectors OpenCV's own filters are faster (WideVectors).
-#if defined(__GNUC__) && defined(__x86_64__) && defined(__linux__)
-#define SYMFM6D_WIDE_VECTORS 1
-#define SYMFM6D_VECTOR_CLONES __attribute__((target_clones("avx512f", "avx2", "default")))
-#else
-#define SYMFM6D_VECTOR_CLONES
-#endif
+// The bilateral blur's and the median's row loops are compiled for AVX-512 and AVX2 too
+// (SYMFM6D_VECTOR_CLONES); on narrower vectors OpenCV's own filters are faster (WideVectors).
 
 // exp(x) for x <= 0, within 2e-7 relative (0 below -87), written so that loops over it
 // vectorise: t = x·log2(e) is rounded to an integer n (truncating 1/2 − t >= 1/2, so no call to

@@ -1,9 +1,12 @@
 #include "symfm6d/preprocess/neighbours.h"
 
 #include "symfm6d/core/check.h"
+#include "symfm6d/core/vector_clones.h"
 
 #include <algorithm>
 #include <cmath>
+#include <cstddef>
+#include <cstring>
 #include <limits>
 #include <map>
 #include <utility>
@@ -167,6 +170,7 @@ class PixelTrees {
     Eigen::Matrix3Xf pixels;
     std::unique_ptr<KdTree> tree;
   };
+  size_t size() const { return maps_.size(); }
   const XyzMap& map(size_t view) const { return maps_[view]; }
   /// The stride-s pixels of a view (no tree).
   const Eigen::Matrix3Xf& Pixels(size_t view, int stride) { return Slot(view, stride).pixels; }
@@ -312,11 +316,70 @@ std::vector<int64_t> WindowKnn(const XyzMap& map,
   return out;
 }
 
+// The nearest of `padded` candidates (coordinates one array each, a multiple of 8, padded with
+// NaN) to each of `count` queries (xyz interleaved): its squared distance in best_distance[i] and
+// its index in best_index[i] (infinity and INT32_MAX when there is none), ties to the lower index.
+// Candidates are visited 8 at a time.
+SYMFM6D_VECTOR_CLONES void NearestCandidates(const float* xs,
+                                             const float* ys,
+                                             const float* zs,
+                                             const int32_t* indices,
+                                             int padded,
+                                             const float* queries,
+                                             int count,
+                                             float* best_distance,
+                                             int32_t* best_index) {
+  using Floats = float __attribute__((vector_size(32)));
+  using Ints = int32_t __attribute__((vector_size(32)));
+  constexpr float kInfinity = std::numeric_limits<float>::infinity();
+  constexpr int32_t kNone = std::numeric_limits<int32_t>::max();
+  for (int i = 0; i < count; ++i) {
+    const float* q = queries + 3 * i;
+    Floats best = {kInfinity, kInfinity, kInfinity, kInfinity,
+                   kInfinity, kInfinity, kInfinity, kInfinity};
+    Ints best_at = {kNone, kNone, kNone, kNone, kNone, kNone, kNone, kNone};
+    for (int j = 0; j < padded; j += 8) {
+      Floats x, y, z;
+      Ints at;
+      std::memcpy(&x, xs + j, sizeof x);
+      std::memcpy(&y, ys + j, sizeof y);
+      std::memcpy(&z, zs + j, sizeof z);
+      std::memcpy(&at, indices + j, sizeof at);
+      const Floats dx = x - q[0], dy = y - q[1], dz = z - q[2];
+      const Floats d = dx * dx + dy * dy + dz * dz;  // SquaredDistance's order.
+      const Ints take = (d < best) | ((d == best) & (at < best_at));
+      best = take ? d : best;
+      best_at = take ? at : best_at;
+    }
+    // Across the lanes: the least distance, then the least index among the lanes that have it.
+    const Ints swap4 = {4, 5, 6, 7, 0, 1, 2, 3}, swap2 = {2, 3, 0, 1, 6, 7, 4, 5},
+               swap1 = {1, 0, 3, 2, 5, 4, 7, 6};
+    Floats least = best, other;
+    other = __builtin_shuffle(least, swap4);
+    least = other < least ? other : least;
+    other = __builtin_shuffle(least, swap2);
+    least = other < least ? other : least;
+    other = __builtin_shuffle(least, swap1);
+    least = other < least ? other : least;
+    const Ints none = {kNone, kNone, kNone, kNone, kNone, kNone, kNone, kNone};
+    Ints lowest = best == least ? best_at : none, lower;
+    lower = __builtin_shuffle(lowest, swap4);
+    lowest = lower < lowest ? lower : lowest;
+    lower = __builtin_shuffle(lowest, swap2);
+    lowest = lower < lowest ? lower : lowest;
+    lower = __builtin_shuffle(lowest, swap1);
+    lowest = lower < lowest ? lower : lowest;
+    best_distance[i] = least[0];
+    best_index[i] = lowest[0];
+  }
+}
+
 // p2r of one view through a grid of the stage cloud's projections into that view (see
 // BuildFusionIndices): the nearest point of `cloud` to every pixel of the stride-s grid of `map`
 // (full resolution, with a camera), in raster order; `pixels` is that grid
-// (map.Downsample(stride).Points()). Clouds that mostly project outside the image are searched in
-// `cloud_tree`.
+// (map.Downsample(stride).Points()). The pixels are taken cell by cell: the points of the 3×3
+// cells around a pixel's cell settle most pixels, and the rest search a wider square of cells or
+// the tree. Clouds that mostly project outside the image are searched in `cloud_tree`.
 std::vector<int64_t> ProjectedNearest(const XyzMap& map,
                                       int stride,
                                       const Eigen::Matrix3Xf& pixels,
@@ -333,9 +396,8 @@ std::vector<int64_t> ProjectedNearest(const XyzMap& map,
   const int cells_y = static_cast<int>(std::ceil((map.height + 2 * margin) / cell));
   // The longest ray direction of the extended image.
   const double rho = LongestRay(cam, -margin, map.width + margin, -margin, map.height + margin);
-  const double inverse_f_rho = 1.0 / (std::max(cam.fx, cam.fy) * rho);
+  const double f_rho = std::max(cam.fx, cam.fy) * rho;
   constexpr double kSlack_m = 1e-5;  // Float rounding of the map positions, with room to spare.
-  constexpr int kMaxRing = 4;        // Then the tree.
   // Bucket the points by cell (counting sort); the rest (behind the camera, outside) are "far"
   // and searched in a tree of their own.
   std::vector<int32_t> cell_of(static_cast<size_t>(m), -1);
@@ -359,17 +421,20 @@ std::vector<int64_t> ProjectedNearest(const XyzMap& map,
     return cloud_tree->Knn(pixels, 1, KdTree::QueryOrder::kAsGiven);
   }
   for (size_t c = 1; c < start.size(); ++c) start[c] += start[c - 1];
-  // The points in cell order, coordinates contiguous.
-  std::vector<float> sorted_xyz(static_cast<size_t>(start.back()) * 3);
-  std::vector<int32_t> sorted_index(static_cast<size_t>(start.back()));
+  // The points in cell order, one array per coordinate.
+  const size_t gridded = static_cast<size_t>(start.back());
+  std::vector<float> sorted_x(gridded), sorted_y(gridded), sorted_z(gridded);
+  std::vector<int32_t> sorted_index(gridded);
   {
     std::vector<int32_t> next(start.begin(), start.end() - 1);
     for (Eigen::Index i = 0; i < m; ++i) {
       const int32_t c = cell_of[static_cast<size_t>(i)];
       if (c < 0) continue;
-      const int32_t at = next[static_cast<size_t>(c)]++;
-      sorted_index[static_cast<size_t>(at)] = static_cast<int32_t>(i);
-      std::copy_n(cloud.col(i).data(), 3, &sorted_xyz[static_cast<size_t>(at) * 3]);
+      const size_t at = static_cast<size_t>(next[static_cast<size_t>(c)]++);
+      sorted_index[at] = static_cast<int32_t>(i);
+      sorted_x[at] = cloud(0, i);
+      sorted_y[at] = cloud(1, i);
+      sorted_z[at] = cloud(2, i);
     }
   }
   Eigen::Matrix3Xf far_points(3, static_cast<Eigen::Index>(far.size()));
@@ -394,125 +459,278 @@ std::vector<int64_t> ProjectedNearest(const XyzMap& map,
     far_v[static_cast<size_t>(r)] = std::min(plane(y, (-margin - cam.cy) / cam.fy),
                                              plane(y, (map.height + margin - cam.cy) / cam.fy));
   }
-  std::vector<int64_t> out(static_cast<size_t>(grid_w) * grid_h);
+  // The grid columns (rows) whose pixels lie in cell column (row) x: first_col[x] to
+  // first_col[x + 1] − 1.
+  auto first_pixels = [&](int cells, int pixels_across) {
+    std::vector<int> first(static_cast<size_t>(cells) + 1, pixels_across);
+    for (int p = pixels_across - 1; p >= 0; --p) {
+      first[static_cast<size_t>(static_cast<int>((p * stride + margin) / cell))] = p;
+    }
+    for (int x = cells - 1; x >= 0; --x) {
+      first[static_cast<size_t>(x)] =
+          std::min(first[static_cast<size_t>(x)], first[static_cast<size_t>(x) + 1]);
+    }
+    return first;
+  };
+  const std::vector<int> first_col = first_pixels(cells_x, grid_w);
+  const std::vector<int> first_row = first_pixels(cells_y, grid_h);
+
+  // Every pixel's depth along the camera axis (its position is z·(x, y, 1) in the camera).
+  const Eigen::Index num_pixels = pixels.cols();
+  const Eigen::RowVector3f depth_axis = cam_from_map.row(2);
+  const float centre_depth = depth_axis.dot(cam.centre);
+  std::vector<float> depth(static_cast<size_t>(num_pixels));
+  for (Eigen::Index p = 0; p < num_pixels; ++p) {
+    depth[static_cast<size_t>(p)] = depth_axis.dot(pixels.col(p)) - centre_depth;
+  }
+  std::vector<int64_t> out(static_cast<size_t>(num_pixels));
   // Pixels at the camera centre (no depth) all have the same position: one search.
   Eigen::Vector3f last_fallback =
       Eigen::Vector3f::Constant(std::numeric_limits<float>::quiet_NaN());
   int64_t last_fallback_index = -1;
-  for (int r = 0; r < grid_h; ++r) {
-    for (int c = 0; c < grid_w; ++c) {
-      const float* x = pixels.col(static_cast<Eigen::Index>(r) * grid_w + c).data();
-      const Eigen::Map<const Eigen::Vector3f> query(x);
-      const float z = (cam_from_map * (query - cam.centre)).z();
-      int64_t& result = out[static_cast<size_t>(r) * grid_w + c];
-      if (!(z > 1e-6f)) {
-        if (query != last_fallback) {
-          last_fallback = query;
-          float nearest = std::numeric_limits<float>::max();
-          for (Eigen::Index i = 0; i < m; ++i) {  // One query: no tree needed.
-            const float d = SquaredDistance(cloud.col(i).data(), x);
-            if (d < nearest) nearest = d, last_fallback_index = i;
-          }
-        }
-        result = last_fallback_index;
-        continue;
+  auto behind = [&](size_t pixel) {
+    const float* x = pixels.col(static_cast<Eigen::Index>(pixel)).data();
+    const Eigen::Map<const Eigen::Vector3f> query(x);
+    if (query != last_fallback) {
+      last_fallback = query;
+      float nearest = std::numeric_limits<float>::max();
+      for (Eigen::Index i = 0; i < m; ++i) {  // One query: no tree needed.
+        const float d = SquaredDistance(cloud.col(i).data(), x);
+        if (d < nearest) nearest = d, last_fallback_index = i;
       }
-      float best = std::numeric_limits<float>::max();
-      int64_t best_index = -1;
-      // The pixel's position in cells, and its distance to its own cell's border (pixels).
-      const double u = c * stride + margin, v = r * stride + margin;
-      const int cu = static_cast<int>(u / cell), cv = static_cast<int>(v / cell);
-      const double edge =
-          std::min({u - cu * cell, (cu + 1) * cell - u, v - cv * cell, (cv + 1) * cell - v});
-      const int max_ring =
-          std::min(kMaxRing, std::max({cu, cells_x - 1 - cu, cv, cells_y - 1 - cv}));
-      // The cells x0..x1 of row y: one run of the sorted points.
-      auto visit = [&](int y, int x0, int x1) {
-        if (y < 0 || y >= cells_y) return;
-        x0 = std::max(x0, 0);
-        x1 = std::min(x1, cells_x - 1);
-        if (x0 > x1) return;
-        const size_t row = static_cast<size_t>(y) * cells_x;
-        const int32_t end = start[row + x1 + 1];
-        for (int32_t at = start[row + x0]; at < end; ++at) {
-          const float d = SquaredDistance(&sorted_xyz[static_cast<size_t>(at) * 3], x);
-          if (d < best) best = d, best_index = at;
+    }
+    out[pixel] = last_fallback_index;
+  };
+  // The candidates of a block of cells: their points, one array per coordinate, padded with NaN
+  // to a multiple of 8.
+  struct Candidates {
+    std::vector<float> x, y, z;
+    std::vector<int32_t> index;
+    size_t size = 0;
+  } candidates;
+  auto gather = [&](int x0, int x1, int y0, int y1) {
+    x0 = std::max(x0, 0);
+    x1 = std::min(x1, cells_x - 1);
+    y0 = std::max(y0, 0);
+    y1 = std::min(y1, cells_y - 1);
+    size_t total = 0;
+    for (int y = y0; y <= y1; ++y) {
+      const size_t row = static_cast<size_t>(y) * cells_x;
+      total += static_cast<size_t>(start[row + x1 + 1] - start[row + x0]);
+    }
+    const size_t padded = (total + 7) / 8 * 8;
+    if (candidates.x.size() < padded) {
+      for (auto* v : {&candidates.x, &candidates.y, &candidates.z}) v->resize(padded);
+      candidates.index.resize(padded);
+    }
+    size_t at = 0;
+    for (int y = y0; y <= y1; ++y) {
+      const size_t row = static_cast<size_t>(y) * cells_x;
+      const auto begin = static_cast<size_t>(start[row + x0]);
+      const auto n = static_cast<size_t>(start[row + x1 + 1]) - begin;
+      std::copy_n(&sorted_x[begin], n, &candidates.x[at]);
+      std::copy_n(&sorted_y[begin], n, &candidates.y[at]);
+      std::copy_n(&sorted_z[begin], n, &candidates.z[at]);
+      std::copy_n(&sorted_index[begin], n, &candidates.index[at]);
+      at += n;
+    }
+    const float nan = std::numeric_limits<float>::quiet_NaN();
+    for (; at < padded; ++at) {
+      candidates.x[at] = candidates.y[at] = candidates.z[at] = nan;
+      candidates.index[at] = std::numeric_limits<int32_t>::max();
+    }
+    candidates.size = padded;
+  };
+  // The block's pixels in front of the camera: grid index, position (xyz interleaved), the best
+  // candidate found.
+  std::vector<size_t> block_pixels, pending_pixels;
+  std::vector<float> block_queries, pending_queries, block_best;
+  std::vector<int32_t> block_best_index;
+  auto search = [&](const std::vector<float>& queries, size_t count) {
+    block_best.resize(count);
+    block_best_index.resize(count);
+    NearestCandidates(candidates.x.data(), candidates.y.data(), candidates.z.data(),
+                      candidates.index.data(), static_cast<int>(candidates.size), queries.data(),
+                      static_cast<int>(count), block_best.data(), block_best_index.data());
+  };
+  // The last step of a pixel: `settled` when no gridded point can beat the best (a point of
+  // `cloud`, or −1), else searched in the tree of every point within the best distance; far
+  // points are ruled out by the far bound or searched in their tree.
+  auto finish = [&](size_t pixel, float best, int64_t best_index, bool settled) {
+    const int r = static_cast<int>(pixel / static_cast<size_t>(grid_w));
+    const int c = static_cast<int>(pixel % static_cast<size_t>(grid_w));
+    const float* x = pixels.col(static_cast<Eigen::Index>(pixel)).data();
+    const Eigen::Map<const Eigen::Vector3f> query(x);
+    const double z = depth[pixel];
+    const float within = best_index >= 0 ? best * (1 + 1e-6f) + 1e-12f : best;
+    const double far_bound =
+        z * std::min(far_u[static_cast<size_t>(c)], far_v[static_cast<size_t>(r)]) - kSlack_m;
+    const bool far_needed =
+        !far.empty() && !(far_bound > 0 && static_cast<double>(best) < far_bound * far_bound);
+    const int64_t other = settled ? (far_needed ? far_tree->NearestWithin(query, within) : -1)
+                                  : cloud_tree->NearestWithin(query, within);
+    if (other >= 0) {
+      const int64_t index = settled ? far[static_cast<size_t>(other)] : other;
+      const float d = SquaredDistance(cloud.col(index).data(), x);
+      if (d < best || (d == best && index < best_index)) best = d, best_index = index;
+    }
+    out[pixel] = best_index;
+  };
+  // Whether nothing outside the cells within `reach` (cells) of the pixel's own cell (cx, cy)
+  // can beat `best`: a point whose projection lies at least Δ pixels from the pixel's along u or
+  // v is at least z·Δ / (f_max·rho) from its position (see BuildFusionIndices), and those cells
+  // reach at least reach·cell + edge pixels from the pixel's.
+  auto settles = [&](size_t pixel, int cx, int cy, int reach, float best) {
+    const double u = static_cast<double>(pixel % static_cast<size_t>(grid_w)) * stride + margin;
+    const double v = static_cast<double>(pixel / static_cast<size_t>(grid_w)) * stride + margin;
+    const double edge =
+        std::min({u - cx * cell, (cx + 1) * cell - u, v - cy * cell, (cy + 1) * cell - v});
+    const double bound = depth[pixel] * (reach * cell + edge) / f_rho - kSlack_m;
+    return best < std::numeric_limits<float>::infinity() && bound > 0 &&
+           static_cast<double>(best) < bound * bound;
+  };
+  for (int cy = 0; cy < cells_y; ++cy) {
+    const int r0 = first_row[static_cast<size_t>(cy)], r1 = first_row[static_cast<size_t>(cy) + 1];
+    if (r0 == r1) continue;
+    for (int cx = 0; cx < cells_x; ++cx) {
+      const int c0 = first_col[static_cast<size_t>(cx)];
+      const int c1 = first_col[static_cast<size_t>(cx) + 1];
+      if (c0 == c1) continue;
+      block_pixels.clear();
+      block_queries.clear();
+      for (int r = r0; r < r1; ++r) {
+        for (int c = c0; c < c1; ++c) {
+          const size_t pixel = static_cast<size_t>(r) * grid_w + c;
+          if (!(depth[pixel] > 1e-6f)) {
+            behind(pixel);
+            continue;
+          }
+          block_pixels.push_back(pixel);
+          const float* x = pixels.col(static_cast<Eigen::Index>(pixel)).data();
+          block_queries.insert(block_queries.end(), x, x + 3);
         }
-      };
-      bool settled = false;
-      for (int ring = 0; ring <= max_ring; ++ring) {
-        if (ring == 0) {
-          visit(cv, cu, cu);
+      }
+      if (block_pixels.empty()) continue;
+      // The 3×3 cells around the block's settle most of its pixels.
+      gather(cx - 1, cx + 1, cy - 1, cy + 1);
+      search(block_queries, block_pixels.size());
+      pending_pixels.clear();
+      pending_queries.clear();
+      for (size_t i = 0; i < block_pixels.size(); ++i) {
+        const size_t pixel = block_pixels[i];
+        if (settles(pixel, cx, cy, 1, block_best[i])) {
+          finish(pixel, block_best[i], block_best_index[i], true);
         } else {
-          visit(cv - ring, cu - ring, cu + ring);
-          visit(cv + ring, cu - ring, cu + ring);
-          for (int y = cv - ring + 1; y < cv + ring; ++y) {
-            visit(y, cu - ring, cu - ring);
-            visit(y, cu + ring, cu + ring);
-          }
-        }
-        // A point in a cell not visited yet projects at least ring·cell + edge pixels from the
-        // pixel along u or v: its ray makes an angle θ with the pixel's with
-        // sin θ >= that / (f_max·rho), so it lies at least z·sin θ from the pixel's position.
-        const double bound = z * (ring * cell + edge) * inverse_f_rho - kSlack_m;
-        if (best_index >= 0 && bound > 0 && static_cast<double>(best) < bound * bound) {
-          settled = true;
-          break;
+          pending_pixels.push_back(pixel);
+          pending_queries.insert(pending_queries.end(), &block_queries[3 * i],
+                                 &block_queries[3 * i] + 3);
         }
       }
-      // Settled: the nearest of the gridded points; a far point may still be nearer unless the
-      // far bound rules them out. Not settled within kMaxRing rings (sparse or grazing surfaces):
-      // the tree of every point, searched within the best distance found so far.
-      if (best_index >= 0) best_index = sorted_index[static_cast<size_t>(best_index)];
-      const float within = best_index >= 0 ? best * (1 + 1e-6f) + 1e-12f : best;
-      const double far_bound =
-          z * std::min(far_u[static_cast<size_t>(c)], far_v[static_cast<size_t>(r)]) - kSlack_m;
-      const bool far_needed =
-          !far.empty() && !(far_bound > 0 && static_cast<double>(best) < far_bound * far_bound);
-      const int64_t other = settled ? (far_needed ? far_tree->NearestWithin(query, within) : -1)
-                                    : cloud_tree->NearestWithin(query, within);
-      if (other >= 0) {
-        const int64_t index = settled ? far[static_cast<size_t>(other)] : other;
-        if (best_index < 0 || SquaredDistance(cloud.col(index).data(), x) < best) {
-          best_index = index;
-        }
+      if (pending_pixels.empty()) continue;
+      // The rest: the 5×5 cells around, then the tree.
+      gather(cx - 2, cx + 2, cy - 2, cy + 2);
+      search(pending_queries, pending_pixels.size());
+      for (size_t i = 0; i < pending_pixels.size(); ++i) {
+        const float best = block_best[i];
+        finish(pending_pixels[i], best,
+               best < std::numeric_limits<float>::infinity() ? block_best_index[i] : -1,
+               settles(pending_pixels[i], cx, cy, 2, best));
       }
-      result = best_index;
     }
   }
   return out;
 }
 
-// r2p and p2r of one stage: `cloud` is the view-major stage cloud.
-// `cloud_tree` is the (lazy) tree of `cloud`, shared by the stages with the same cloud.
-StageFusionIndices StageIndices(const Eigen::Matrix3Xf& cloud,
-                                LazyTree& cloud_tree,
-                                PixelTrees* trees,
-                                size_t views,
-                                int stride,
-                                int pixels_per_point) {
+// r2p of one stage: `cloud` is the view-major stage cloud.
+std::vector<std::vector<int64_t>> StageR2p(const Eigen::Matrix3Xf& cloud,
+                                           PixelTrees* trees,
+                                           size_t views,
+                                           int stride,
+                                           int pixels_per_point) {
   SYMFM6D_CHECK(cloud.cols() % static_cast<Eigen::Index>(views) == 0,
                 "BuildFusionIndices: ", cloud.cols(), " stage points for ", views, " views");
   const Eigen::Index per_view = cloud.cols() / static_cast<Eigen::Index>(views);
-  StageFusionIndices out;
+  std::vector<std::vector<int64_t>> r2p;
   for (size_t v = 0; v < views; ++v) {
     const Eigen::Matrix3Xf view_points =
         cloud.middleCols(static_cast<Eigen::Index>(v) * per_view, per_view);
     if (trees->map(v).camera) {
-      out.r2p.push_back(WindowKnn(trees->map(v), stride, trees->Pixels(v, stride), view_points,
-                                  pixels_per_point));
+      r2p.push_back(WindowKnn(trees->map(v), stride, trees->Pixels(v, stride), view_points,
+                              pixels_per_point));
     } else {
-      out.r2p.push_back(trees->Get(v, stride).tree->Knn(view_points, pixels_per_point));
-    }
-    if (trees->map(v).camera) {
-      out.p2r.push_back(
-          ProjectedNearest(trees->map(v), stride, trees->Pixels(v, stride), cloud, cloud_tree));
-    } else {
-      out.p2r.push_back(cloud_tree->Knn(trees->Pixels(v, stride), 1, KdTree::QueryOrder::kAsGiven));
+      r2p.push_back(trees->Get(v, stride).tree->Knn(view_points, pixels_per_point));
     }
   }
-  return out;
+  return r2p;
 }
+
+// p2r of every stage. The stride-s grid is every (s/s')-th row and column of the stride-s' grid
+// when s' divides s, so a cloud used by several stages is searched once per view, at the finest
+// stride that divides the others, and the coarser p2r are picked from it.
+class StageP2r {
+ public:
+  /// Every (cloud, stride) the stages will ask for.
+  StageP2r(PixelTrees* trees, std::vector<std::pair<const Eigen::Matrix3Xf*, int>> stages)
+      : trees_(trees), stages_(std::move(stages)) {
+    for (const auto& [cloud, stride] : stages_) ++uses_[{cloud, Finest(*cloud, stride)}];
+  }
+
+  /// p2r of every view for the stage `cloud` at `stride`; `cloud_tree` is the (lazy) tree of
+  /// `cloud`.
+  std::vector<std::vector<int64_t>> Get(const Eigen::Matrix3Xf& cloud,
+                                        LazyTree& cloud_tree,
+                                        int stride) {
+    const int finest = Finest(cloud, stride);
+    const std::pair<const Eigen::Matrix3Xf*, int> key = {&cloud, finest};
+    auto& searched = searched_[key];
+    if (searched.empty()) {
+      for (size_t v = 0; v < trees_->size(); ++v) {
+        const XyzMap& map = trees_->map(v);
+        searched.push_back(
+            map.camera
+                ? ProjectedNearest(map, finest, trees_->Pixels(v, finest), cloud, cloud_tree)
+                : cloud_tree->Knn(trees_->Pixels(v, finest), 1, KdTree::QueryOrder::kAsGiven));
+      }
+    }
+    const bool last_use = --uses_[key] == 0;
+    if (finest == stride) {
+      std::vector<std::vector<int64_t>> out = last_use ? std::move(searched) : searched;
+      if (last_use) searched_.erase(key);
+      return out;
+    }
+    const int step = stride / finest;
+    std::vector<std::vector<int64_t>> out;
+    for (size_t v = 0; v < trees_->size(); ++v) {
+      const XyzMap& map = trees_->map(v);
+      const int fine_w = (map.width + finest - 1) / finest;
+      const int grid_w = (map.width + stride - 1) / stride;
+      const int grid_h = (map.height + stride - 1) / stride;
+      std::vector<int64_t>& picked = out.emplace_back(static_cast<size_t>(grid_w) * grid_h);
+      for (int r = 0; r < grid_h; ++r) {
+        for (int c = 0; c < grid_w; ++c) {
+          picked[static_cast<size_t>(r) * grid_w + c] =
+              searched[v][static_cast<size_t>(r) * step * fine_w + static_cast<size_t>(c) * step];
+        }
+      }
+    }
+    if (last_use) searched_.erase(key);
+    return out;
+  }
+
+ private:
+  int Finest(const Eigen::Matrix3Xf& cloud, int stride) const {
+    int finest = stride;
+    for (const auto& [other, other_stride] : stages_) {
+      if (other == &cloud && stride % other_stride == 0) finest = std::min(finest, other_stride);
+    }
+    return finest;
+  }
+
+  PixelTrees* trees_;
+  std::vector<std::pair<const Eigen::Matrix3Xf*, int>> stages_;
+  std::map<std::pair<const Eigen::Matrix3Xf*, int>, int> uses_;
+  std::map<std::pair<const Eigen::Matrix3Xf*, int>, std::vector<std::vector<int64_t>>> searched_;
+};
 
 }  // namespace
 
@@ -528,18 +746,26 @@ FusionIndices BuildFusionIndices(const PointPyramid& pyramid,
                   " but view 0 is ", maps[0].width, "x", maps[0].height);
   }
   PixelTrees trees(maps);
-  // Encoder stage i and decoder stage layers − 2 − i share the cloud xyz[i + 1].
-  std::map<const Eigen::Matrix3Xf*, std::unique_ptr<LazyTree>> cloud_trees;
-  auto stage = [&](const Eigen::Matrix3Xf& cloud, int stride) {
-    std::unique_ptr<LazyTree>& tree = cloud_trees[&cloud];
-    if (!tree) tree = std::make_unique<LazyTree>(cloud);
-    return StageIndices(cloud, *tree, &trees, maps.size(), stride, options.pixels_per_point);
-  };
-  FusionIndices out;
+  // Encoder stage i uses the kept points of layer i, decoder stage j the cloud of layer
+  // layers − 1 − j: encoder stage i and decoder stage layers − 2 − i share the cloud xyz[i + 1].
+  std::vector<std::pair<const Eigen::Matrix3Xf*, int>> stages;
   for (int i = 0; i < layers; ++i)
-    out.encoder.push_back(stage(pyramid.Kept(i), options.encoder_strides[i]));
-  for (size_t j = 0; j < options.decoder_strides.size(); ++j)
-    out.decoder.push_back(stage(pyramid.xyz[layers - 1 - j], options.decoder_strides[j]));
+    stages.emplace_back(&pyramid.Kept(i), options.encoder_strides[i]);
+  for (size_t j = 0; j < options.decoder_strides.size(); ++j) {
+    stages.emplace_back(&pyramid.xyz[layers - 1 - j], options.decoder_strides[j]);
+  }
+  StageP2r p2r(&trees, stages);
+  std::map<const Eigen::Matrix3Xf*, std::unique_ptr<LazyTree>> cloud_trees;
+  FusionIndices out;
+  for (size_t s = 0; s < stages.size(); ++s) {
+    const auto& [cloud, stride] = stages[s];
+    std::unique_ptr<LazyTree>& tree = cloud_trees[cloud];
+    if (!tree) tree = std::make_unique<LazyTree>(*cloud);
+    StageFusionIndices stage;
+    stage.r2p = StageR2p(*cloud, &trees, maps.size(), stride, options.pixels_per_point);
+    stage.p2r = p2r.Get(*cloud, *tree, stride);
+    (s < static_cast<size_t>(layers) ? out.encoder : out.decoder).push_back(std::move(stage));
+  }
   return out;
 }
 

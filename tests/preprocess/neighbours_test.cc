@@ -215,8 +215,9 @@ XyzMap SceneMap(const Eigen::Matrix3f& map_from_cam, const Eigen::Vector3f& cent
   return map;
 }
 
-// The image-window r2p search must find what the k-d tree finds: the same distances for every
-// neighbour, on maps with holes, depth steps and a second view seen through a rotation.
+// The image-window r2p search and the cell-grid p2r search must find what the k-d tree finds: the
+// same distances for every r2p neighbour and the same p2r points, on maps with holes, depth steps
+// and a second view seen through a rotation.
 TEST(BuildFusionIndices, WindowSearchFindsTheSameNeighboursAsTheTree) {
   const Eigen::Matrix3f rotation =
       Eigen::AngleAxisf(0.4f, Eigen::Vector3f(0.2f, 1, 0.1f).normalized()).toRotationMatrix();
@@ -238,6 +239,8 @@ TEST(BuildFusionIndices, WindowSearchFindsTheSameNeighboursAsTheTree) {
     }
   }
   cloud.col(5) = cloud.col(6);
+  // Ties for p2r: pairs of equal points in the stage cloud of layer 1 (every 4th point).
+  for (int i = 0; i < 2 * per_view; i += 16) cloud.col(i + 8) = cloud.col(i);
   PyramidOptions options;
   options.stride_sub_sampling = true;
   const PointPyramid pyramid = BuildPointPyramid(cloud, options);
@@ -262,16 +265,9 @@ TEST(BuildFusionIndices, WindowSearchFindsTheSameNeighboursAsTheTree) {
         same += a.r2p[v][j] == b.r2p[v][j];
       }
       EXPECT_GT(static_cast<double>(same) / a.r2p[v].size(), 0.99) << what;
+      // p2r: both searches break ties towards the lower index.
       ASSERT_EQ(a.p2r[v].size(), static_cast<size_t>(pixels.cols())) << what;
-      size_t same_p2r = 0;
-      for (size_t j = 0; j < a.p2r[v].size(); ++j) {
-        const Eigen::Vector3f pixel = pixels.col(static_cast<Eigen::Index>(j));
-        ASSERT_FLOAT_EQ((stage.col(a.p2r[v][j]) - pixel).squaredNorm(),
-                        (stage.col(b.p2r[v][j]) - pixel).squaredNorm())
-            << what << " view " << v << " pixel " << j;
-        same_p2r += a.p2r[v][j] == b.p2r[v][j];
-      }
-      EXPECT_GT(static_cast<double>(same_p2r) / a.p2r[v].size(), 0.99) << what;
+      EXPECT_EQ(a.p2r[v], b.p2r[v]) << what << " view " << v;
     }
   };
   for (int i = 0; i < 4; ++i) {
@@ -343,6 +339,52 @@ TEST(BuildFusionIndices, PointsOutsideTheViewAreFoundWhereTheyAreNearest) {
   // The case the bound must get right occurs, and not only at a few pixels.
   EXPECT_GT(outside_nearest, 100);
   EXPECT_LT(outside_nearest, static_cast<int>(brute.size()) - 100);
+}
+
+// p2r breaks ties towards the lower index however the grid search visits the tied points: points
+// on a plane at pixel positions that are exact in float (multiples of 1/64 m), so that many pixels
+// are equally far from several of their nearest points, in different cells and lanes.
+TEST(BuildFusionIndices, P2rTiesGoToTheLowerIndex) {
+  const int width = 64, height = 48;
+  XyzMap map;
+  map.width = width;
+  map.height = height;
+  map.camera = MapCamera{64, 64, 32, 24, Eigen::Matrix3f::Identity(), Eigen::Vector3f::Zero()};
+  auto at = [](int u, int v) { return Eigen::Vector3f((u - 32) / 64.f, (v - 24) / 64.f, 1.f); };
+  for (int v = 0; v < height; ++v) {
+    for (int u = 0; u < width; ++u) {
+      const Eigen::Vector3f p = at(u, v);
+      map.xyz.insert(map.xyz.end(), {p.x(), p.y(), p.z()});
+    }
+  }
+  std::vector<int> pixel_ids(width * height);
+  std::iota(pixel_ids.begin(), pixel_ids.end(), 0);
+  std::shuffle(pixel_ids.begin(), pixel_ids.end(), std::mt19937(11));
+  Eigen::Matrix3Xf cloud(3, 1024);
+  for (int i = 0; i < 1024; ++i) cloud.col(i) = at(pixel_ids[i] % width, pixel_ids[i] / width);
+  PyramidOptions options;
+  options.num_layers = 1;  // The stage cloud: the first 256 points.
+  const PointPyramid pyramid = BuildPointPyramid(cloud, options);
+  for (const int stride : {1, 2}) {
+    FusionOptions fusion;
+    fusion.encoder_strides = {stride};
+    fusion.decoder_strides = {};
+    const FusionIndices f = BuildFusionIndices(pyramid, {map}, fusion);
+    const Eigen::Matrix3Xf pixels = map.Downsample(stride).Points();
+    const std::vector<int64_t> brute = BruteKnn(pyramid.Kept(0), pixels, 1);
+    int tied = 0;  // Pixels with more than one nearest point.
+    for (Eigen::Index j = 0; j < pixels.cols(); ++j) {
+      const float nearest =
+          (pyramid.Kept(0).col(brute[static_cast<size_t>(j)]) - pixels.col(j)).squaredNorm();
+      int count = 0;
+      for (Eigen::Index i = 0; i < pyramid.Kept(0).cols(); ++i) {
+        count += (pyramid.Kept(0).col(i) - pixels.col(j)).squaredNorm() == nearest;
+      }
+      tied += count > 1;
+    }
+    EXPECT_GT(tied, pixels.cols() / 10) << "stride " << stride;
+    EXPECT_EQ(f.encoder[0].p2r[0], brute) << "stride " << stride;
+  }
 }
 
 }  // namespace
