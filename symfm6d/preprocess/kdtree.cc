@@ -1,6 +1,6 @@
 // KdTree (neighbours.h): a static 3-D k-d tree of our own, built for the preprocessing's many
-// small exact searches (the 16-NN of every point of a 38,400-point cloud above all). Against
-// nanoflann, which it replaced, it
+// small exact searches (those that SelfKnn's grids and the fusion's image-plane grids leave, and
+// every search of maps without a camera). Against nanoflann, which it replaced, it
 // - keeps a tight bounding box per node, which prunes more (and never wrongly: see BoxDistance);
 // - stores each leaf's points contiguously, coordinate by coordinate, so that a leaf's distances
 //   are one vectorised loop, and picks its candidates without a branch per point;
@@ -8,7 +8,8 @@
 //   index and the result does not depend on the search order;
 // - seeds each search with the previous query's neighbours (queries in spatial order), which
 //   start it with a bound close to the final one.
-// A full-size 3-view sample's 16-NN took 44 ms with nanoflann and takes 29 ms (README).
+// A full-size 3-view sample's 16-NN took 44 ms with nanoflann and 29 ms with this tree (README);
+// SelfKnn now does it in 22 ms (tree build included: 36 ms against 22).
 #include "symfm6d/core/check.h"
 #include "symfm6d/preprocess/neighbours.h"
 

@@ -93,17 +93,14 @@ PointPyramid BuildPointPyramid(const Eigen::Matrix3Xf& cloud, const PyramidOptio
   SYMFM6D_CHECK(cloud.cols() % divisor == 0, "BuildPointPyramid: ", cloud.cols(),
                 " points are not a multiple of ", divisor, " (sub_sampling^num_layers)");
   PointPyramid pyramid;
-  // Every layer's cloud stays where it is first put (no reallocation), so that the tree of the
-  // kept points, built for the up-sampling indices, is the next layer's tree.
   pyramid.xyz.reserve(static_cast<size_t>(options.num_layers));
   pyramid.xyz.push_back(cloud);
-  auto tree = std::make_unique<LazyTree>(pyramid.xyz[0]);
   for (int layer = 0; layer < options.num_layers; ++layer) {
     const Eigen::Matrix3Xf& current = pyramid.xyz[static_cast<size_t>(layer)];
     const Eigen::Index n = current.cols(), kept = n / options.sub_sampling;
     SYMFM6D_CHECK(n >= options.knn, "BuildPointPyramid: layer ", layer, " has ", n,
                   " points, fewer than knn = ", options.knn);
-    std::vector<int64_t> neighbours = (*tree)->Knn(current, options.knn);
+    std::vector<int64_t> neighbours = SelfKnn(current, options.knn);
     Eigen::Matrix3Xf sub(3, kept);
     std::vector<int64_t> pool(static_cast<size_t>(kept) * options.knn);
     for (Eigen::Index j = 0; j < kept; ++j) {
@@ -119,11 +116,10 @@ PointPyramid BuildPointPyramid(const Eigen::Matrix3Xf& cloud, const PyramidOptio
       pyramid.xyz.push_back(std::move(sub));
     }
     const Eigen::Matrix3Xf& kept_points = last ? pyramid.last_sub : pyramid.xyz.back();
-    auto kept_tree = std::make_unique<LazyTree>(kept_points);
-    pyramid.upsample.push_back(NearestKept(current, kept_points, *kept_tree, neighbours, options));
+    LazyTree kept_tree(kept_points);
+    pyramid.upsample.push_back(NearestKept(current, kept_points, kept_tree, neighbours, options));
     pyramid.neighbours.push_back(std::move(neighbours));
     pyramid.pool.push_back(std::move(pool));
-    tree = std::move(kept_tree);
   }
   return pyramid;
 }

@@ -9,6 +9,9 @@
 #include <cmath>
 #include <numeric>
 #include <random>
+#include <string>
+#include <utility>
+#include <vector>
 
 namespace symfm6d::preprocess {
 namespace {
@@ -139,6 +142,44 @@ TEST(BuildPointPyramid, BadSizesAreErrors) {
   options.knn = 32;
   EXPECT_THROW(BuildPointPyramid(RandomCloud(512, 6), options),
                core::Error);  // Last layer: 2 points.
+}
+
+// SelfKnn must return exactly what the brute force (and KdTree) returns, ties included: on a
+// volume, on surfaces of uneven density with isolated points far away (few, and many: the two
+// last resorts), on repeated points, and on clouds of just k points.
+TEST(SelfKnn, FindsExactlyTheNeighboursOfTheBruteForce) {
+  std::mt19937 rng(21);
+  std::uniform_real_distribution<float> unit(0.f, 1.f);
+  auto surfaces = [&](int n, int isolated) {
+    Eigen::Matrix3Xf cloud(3, n);
+    for (int i = 0; i < n; ++i) {
+      const float x = unit(rng), y = unit(rng);
+      // A slanted plane, dense on one side, and a box-like step in front of it.
+      const float dense_x = x < 0.5f ? 0.25f * x : x;
+      const float z = dense_x > 0.6f && y > 0.4f && y < 0.7f ? 0.5f : 0.8f + 0.2f * y;
+      cloud.col(i) = Eigen::Vector3f(dense_x, y, z);
+    }
+    for (int i = 0; i < isolated; ++i) {
+      cloud.col(i * 7 % n) =
+          Eigen::Vector3f(20 * unit(rng) - 10, 20 * unit(rng) - 10, 10 * unit(rng));
+    }
+    for (int i = 0; i < n / 50; ++i) cloud.col(i * 13 % n) = cloud.col((i * 13 + 1) % n);
+    return cloud;
+  };
+  std::vector<std::pair<std::string, Eigen::Matrix3Xf>> clouds = {
+      {"volume", RandomCloud(3000, 22)},
+      {"surfaces", surfaces(4000, 0)},
+      {"surfaces, 20 isolated points", surfaces(4000, 20)},
+      {"surfaces, 200 isolated points", surfaces(4000, 200)},
+      {"16 points", RandomCloud(16, 23)},
+      {"one point 40 times", Eigen::Matrix3Xf::Constant(3, 40, 0.3f)},
+  };
+  for (const auto& [what, cloud] : clouds) {
+    const std::vector<int64_t> brute = BruteKnn(cloud, cloud, 16);
+    EXPECT_EQ(SelfKnn(cloud, 16), brute) << what;
+    EXPECT_EQ(KdTree(cloud).Knn(cloud, 16), brute) << what;
+  }
+  EXPECT_THROW(SelfKnn(RandomCloud(8, 24), 16), core::Error);
 }
 
 TEST(XyzMap, DownsamplePicksTheTopLeftPixelOfEachBlock) {
