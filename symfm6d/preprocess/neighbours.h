@@ -49,10 +49,8 @@ class KdTree {
 
 /// The k nearest points of `cloud` to each of its own points, nearest first, ties to the lower
 /// index: the same indices as KdTree(cloud).Knn(cloud, k), found faster through grids of cubes
-/// (self_knn.cc). `cell_factor` scales the cubes' side, about the k-th neighbour's distance on
-/// surfaces of the cloud's mean density (1.2 and 1.4 were within 3 % on a 3-view sample, 1.0 was
-/// 25 % slower). Throws when k is not in [1, N].
-std::vector<int64_t> SelfKnn(const Eigen::Matrix3Xf& cloud, int k, double cell_factor = 1.2);
+/// (self_knn.cc). Throws when k is not in [1, N].
+std::vector<int64_t> SelfKnn(const Eigen::Matrix3Xf& cloud, int k);
 
 /// Convenience: KdTree(support).Knn(queries, k).
 std::vector<int64_t> KnnSearch(const Eigen::Matrix3Xf& support,

@@ -4,8 +4,8 @@
 // candidates: the 3×3×3 cubes around it. A point's k nearest among them are its k nearest overall
 // when at least k lie nearer than the block's border (h plus the point's distance to its own
 // cube's nearest face): everything outside is at least that far. Points in sparser regions, for
-// which fewer do, try again in grids of cubes 2 and 4 times larger, and the last few are searched
-// in a k-d tree.
+// which fewer do, try again in grids of cubes 2, 4 and 8 times larger; the last few are compared
+// with every point (or searched in a k-d tree when there are more than 64).
 #include "symfm6d/core/check.h"
 #include "symfm6d/core/vector_clones.h"
 #include "symfm6d/preprocess/neighbours.h"
@@ -14,10 +14,15 @@
 #include <cmath>
 #include <cstring>
 #include <limits>
+#include <memory>
 #include <utility>
 
 namespace symfm6d::preprocess {
 namespace {
+
+// Points in a point's own cube that the cube side aims at. 6 to 20 were within 10 % on 3- and
+// 5-view samples.
+constexpr double kOccupancy = 8;
 
 // As KdTree's: the squared distance's bits above the index, so that ties go to the lower index.
 inline uint64_t RankKey(float squared_distance, uint32_t index) {
@@ -106,6 +111,21 @@ struct CubeGrid {
       index[at] = i;
       height[at] = height_of[static_cast<size_t>(i)];
     }
+  }
+  /// The mean number of points in a point's own cube.
+  double MeanOccupancy() const {
+    double sum = 0;
+    for (size_t column = 0; column + 1 < column_start.size(); ++column) {
+      for (int32_t b = column_start[column]; b < column_start[column + 1];) {
+        int32_t e = b;
+        while (e < column_start[column + 1] &&
+               height[static_cast<size_t>(e)] == height[static_cast<size_t>(b)])
+          ++e;
+        sum += static_cast<double>(e - b) * (e - b);
+        b = e;
+      }
+    }
+    return sum / std::max<size_t>(x.size(), 1);
   }
   int Cell(float value, float origin, int cells) const {
     return std::clamp(static_cast<int>((value - origin) * inverse_h), 0, cells - 1);
@@ -220,7 +240,7 @@ class CubeSearch {
 
 }  // namespace
 
-std::vector<int64_t> SelfKnn(const Eigen::Matrix3Xf& cloud, int k, double cell_factor) {
+std::vector<int64_t> SelfKnn(const Eigen::Matrix3Xf& cloud, int k) {
   const Eigen::Index n = cloud.cols();
   SYMFM6D_CHECK(k >= 1 && k <= n, "SelfKnn: k = ", k, " for ", n, " points");
   SYMFM6D_CHECK_FINITE(cloud, "SelfKnn: cloud");
@@ -233,28 +253,36 @@ std::vector<int64_t> SelfKnn(const Eigen::Matrix3Xf& cloud, int k, double cell_f
                                    (Quantile(ys, 0.98) - Quantile(ys, 0.02)),
                                1e-12);
   const Eigen::Vector3d extent = (hi - lo).cast<double>();
-  double h = cell_factor * std::sqrt(k * area / (M_PI * static_cast<double>(n)));
+  double h = 1.2 * std::sqrt(k * area / (M_PI * static_cast<double>(n)));
   // At most about 4 columns per point, and cubes well above float rounding.
-  h = std::max({h, std::sqrt(extent.x() * extent.y() / (4.0 * static_cast<double>(n))),
-                1e-4 * std::max(extent.maxCoeff(), 1e-3)});
+  const double h_min = std::max(std::sqrt(extent.x() * extent.y() / (4.0 * static_cast<double>(n))),
+                                1e-4 * std::max(extent.maxCoeff(), 1e-3));
+  h = std::max(h, h_min);
   std::vector<int64_t> out(static_cast<size_t>(n) * k);
   // Level 0: every point, cube by cube in the grid's order.
   std::vector<int32_t> pending;
   {
-    const CubeGrid grid(cloud, lo, hi, h);
-    CubeSearch search(grid, k, &out);
-    for (size_t column = 0; column + 1 < grid.column_start.size(); ++column) {
-      const int cx = static_cast<int>(column % static_cast<size_t>(grid.nx));
-      const int cy = static_cast<int>(column / static_cast<size_t>(grid.nx));
-      for (int32_t g = grid.column_start[column]; g < grid.column_start[column + 1];) {
-        const int32_t cz = grid.height[static_cast<size_t>(g)];
+    // The estimate assumed even density; correct it by the cubes' occupancy (on surfaces the
+    // points per cube grow as h²): about 8 points in a point's own cube.
+    auto grid = std::make_unique<CubeGrid>(cloud, lo, hi, h);
+    const double scale = std::sqrt(kOccupancy / std::max(grid->MeanOccupancy(), 1e-9));
+    if (std::abs(scale - 1) > 0.1) {
+      h = std::max(h * std::clamp(scale, 0.25, 4.0), h_min);
+      grid = std::make_unique<CubeGrid>(cloud, lo, hi, h);
+    }
+    const CubeGrid& g0 = *grid;
+    CubeSearch search(g0, k, &out);
+    for (size_t column = 0; column + 1 < g0.column_start.size(); ++column) {
+      const int cx = static_cast<int>(column % static_cast<size_t>(g0.nx));
+      const int cy = static_cast<int>(column / static_cast<size_t>(g0.nx));
+      for (int32_t g = g0.column_start[column]; g < g0.column_start[column + 1];) {
+        const int32_t cz = g0.height[static_cast<size_t>(g)];
         search.Gather(cx, cy, cz);
-        for (; g < grid.column_start[column + 1] && grid.height[static_cast<size_t>(g)] == cz;
-             ++g) {
-          const float q[3] = {grid.x[static_cast<size_t>(g)], grid.y[static_cast<size_t>(g)],
-                              grid.z[static_cast<size_t>(g)]};
-          if (!search.Settle(q, grid.index[static_cast<size_t>(g)])) {
-            pending.push_back(grid.index[static_cast<size_t>(g)]);
+        for (; g < g0.column_start[column + 1] && g0.height[static_cast<size_t>(g)] == cz; ++g) {
+          const float q[3] = {g0.x[static_cast<size_t>(g)], g0.y[static_cast<size_t>(g)],
+                              g0.z[static_cast<size_t>(g)]};
+          if (!search.Settle(q, g0.index[static_cast<size_t>(g)])) {
+            pending.push_back(g0.index[static_cast<size_t>(g)]);
           }
         }
       }
