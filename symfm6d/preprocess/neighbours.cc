@@ -347,24 +347,21 @@ SYMFM6D_VECTOR_CLONES void NearestCandidates(const float* xs,
       best = take ? d : best;
       best_at = take ? at : best_at;
     }
-    // Across the lanes: the least distance, then the least index among the lanes that have it.
-    const Ints swap4 = {4, 5, 6, 7, 0, 1, 2, 3}, swap2 = {2, 3, 0, 1, 6, 7, 4, 5},
-               swap1 = {1, 0, 3, 2, 5, 4, 7, 6};
-    Floats least = best, other;
-    other = __builtin_shuffle(least, swap4);
-    least = other < least ? other : least;
-    other = __builtin_shuffle(least, swap2);
-    least = other < least ? other : least;
-    other = __builtin_shuffle(least, swap1);
-    least = other < least ? other : least;
-    const Ints none = {kNone, kNone, kNone, kNone, kNone, kNone, kNone, kNone};
-    Ints lowest = best == least ? best_at : none, lower;
-    lower = __builtin_shuffle(lowest, swap4);
-    lowest = lower < lowest ? lower : lowest;
-    lower = __builtin_shuffle(lowest, swap2);
-    lowest = lower < lowest ? lower : lowest;
-    lower = __builtin_shuffle(lowest, swap1);
-    lowest = lower < lowest ? lower : lowest;
+    // Across the lanes: the least distance, then the least index among the lanes that have it,
+    // each by halving (lanes 4 apart, 2 apart, 1 apart).
+    const Ints swaps[3] = {
+        {4, 5, 6, 7, 0, 1, 2, 3}, {2, 3, 0, 1, 6, 7, 4, 5}, {1, 0, 3, 2, 5, 4, 7, 6}};
+    Floats least = best;
+    for (const Ints& swap : swaps) {
+      const Floats other = __builtin_shuffle(least, swap);
+      least = other < least ? other : least;
+    }
+    Ints lowest =
+        best == least ? best_at : Ints{kNone, kNone, kNone, kNone, kNone, kNone, kNone, kNone};
+    for (const Ints& swap : swaps) {
+      const Ints lower = __builtin_shuffle(lowest, swap);
+      lowest = lower < lowest ? lower : lowest;
+    }
     best_distance[i] = least[0];
     best_index[i] = lowest[0];
   }
