@@ -521,6 +521,7 @@ std::vector<int64_t> ProjectedNearest(const XyzMap& map,
       const size_t row = static_cast<size_t>(y) * cells_x;
       const auto begin = static_cast<size_t>(start[row + x0]);
       const auto n = static_cast<size_t>(start[row + x1 + 1]) - begin;
+      if (n == 0) continue;
       std::copy_n(&sorted_x[begin], n, &candidates.x[at]);
       std::copy_n(&sorted_y[begin], n, &candidates.y[at]);
       std::copy_n(&sorted_z[begin], n, &candidates.z[at]);
