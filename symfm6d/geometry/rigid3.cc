@@ -85,29 +85,17 @@ Rigid3d Rigid3d::operator*(const Rigid3d& b_from_a) const {
                    rotation_ * b_from_a.translation_ + translation_);
 }
 
-namespace {
-
-// R·p + t for every column, as fixed-size products: Eigen evaluates (R * points) for more than
-// a handful of columns with its general matrix product, 20× slower for a 3×3 times a 3×N.
-template <typename Scalar>
-Eigen::Matrix<Scalar, 3, Eigen::Dynamic> TransformColumns(
-    const Eigen::Matrix<Scalar, 3, 3>& rotation,
-    const Eigen::Matrix<Scalar, 3, 1>& translation,
-    const Eigen::Matrix<Scalar, 3, Eigen::Dynamic>& points) {
-  Eigen::Matrix<Scalar, 3, Eigen::Dynamic> out(3, points.cols());
-  for (Eigen::Index i = 0; i < points.cols(); ++i)
-    out.col(i) = rotation * points.col(i) + translation;
-  return out;
-}
-
-}  // namespace
-
 Eigen::Matrix3Xd Rigid3d::operator*(const Eigen::Matrix3Xd& points_in_a) const {
-  return TransformColumns<double>(rotation_, translation_, points_in_a);
+  Eigen::Matrix3Xd points_in_b = points_in_a;
+  TransformColumnsInPlace(rotation_, translation_, points_in_b);
+  return points_in_b;
 }
 
 Eigen::Matrix3Xf Rigid3d::TransformFloat(const Eigen::Matrix3Xf& points_in_a) const {
-  return TransformColumns<float>(rotation_.cast<float>(), translation_.cast<float>(), points_in_a);
+  Eigen::Matrix3Xf points_in_b = points_in_a;
+  TransformColumnsInPlace(Eigen::Matrix3f(rotation_.cast<float>()),
+                          Eigen::Vector3f(translation_.cast<float>()), points_in_b);
+  return points_in_b;
 }
 
 double RotationAngleDegrees(const Eigen::Matrix3d& R_a, const Eigen::Matrix3d& R_b) {

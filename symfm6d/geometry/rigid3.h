@@ -65,6 +65,18 @@ class Rigid3d {
   Eigen::Vector3d translation_;
 };
 
+/// points ← rotation · points + translation for every column of a 3×N matrix, in place, as
+/// fixed-size products: Eigen evaluates `rotation * points` for more than a handful of columns with
+/// its general matrix product, 20× slower for a 3×3 times a 3×N.
+template <typename Scalar, typename Derived>
+void TransformColumnsInPlace(const Eigen::Matrix<Scalar, 3, 3>& rotation,
+                             const Eigen::Matrix<Scalar, 3, 1>& translation,
+                             Eigen::MatrixBase<Derived>& points) {
+  for (Eigen::Index i = 0; i < points.cols(); ++i) {
+    points.col(i) = rotation * points.col(i) + translation;
+  }
+}
+
 /// Rotation angle of R_a · R_bᵀ in degrees (BOP `re`), in [0, 180].
 double RotationAngleDegrees(const Eigen::Matrix3d& R_a, const Eigen::Matrix3d& R_b);
 

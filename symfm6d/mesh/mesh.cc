@@ -1,6 +1,7 @@
 #include "symfm6d/mesh/mesh.h"
 
 #include "symfm6d/core/check.h"
+#include "symfm6d/geometry/rigid3.h"
 #include "symfm6d/geometry/synthetic.h"
 
 #include <algorithm>
@@ -250,9 +251,8 @@ Mesh CompactVertices(const Mesh& mesh) {
 void TransformMesh(Mesh& mesh,
                    const Eigen::Matrix3d& rotation,
                    const Eigen::Vector3d& translation) {
-  // Column by column: Eigen's general product is 20× slower for a 3×3 times a 3×N.
-  for (Eigen::Index i = 0; i < mesh.vertices.cols(); ++i)
-    mesh.vertices.col(i) = rotation * mesh.vertices.col(i) + translation;
+  geometry::TransformColumnsInPlace(rotation, translation, mesh.vertices);
+  // Column by column, for the reason TransformColumnsInPlace gives.
   for (Eigen::Index i = 0; i < mesh.normals.cols(); ++i)
     mesh.normals.col(i) = rotation * mesh.normals.col(i);
 }

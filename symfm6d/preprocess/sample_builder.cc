@@ -4,6 +4,7 @@
 #include "symfm6d/core/logging.h"
 #include "symfm6d/core/timer.h"
 #include "symfm6d/geometry/depth.h"
+#include "symfm6d/geometry/rigid3.h"
 
 namespace symfm6d::preprocess {
 
@@ -69,10 +70,7 @@ std::optional<Sample> BuildSample(const std::vector<ViewInput>& views,
     const Eigen::Vector3f t = cam0_from_camv[v].translation().cast<float>();
     Eigen::Map<Eigen::Matrix3Xf> xyz_points(xyz.data(), 3,
                                             static_cast<Eigen::Index>(width) * height);
-    // Column by column: Eigen's general product (R * xyz_points) is 20× slower for a 3×3 times
-    // a 3×N.
-    for (Eigen::Index p = 0; p < xyz_points.cols(); ++p)
-      xyz_points.col(p) = R * xyz_points.col(p) + t;
+    geometry::TransformColumnsInPlace(R, t, xyz_points);
     std::vector<int32_t> valid;
     valid.reserve(static_cast<size_t>(width) * height);
     for (int p = 0; p < width * height; ++p) {
