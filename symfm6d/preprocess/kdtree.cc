@@ -12,9 +12,9 @@
 // SelfKnn now does it in 22 ms (tree build included: 36 ms against 22).
 #include "symfm6d/core/check.h"
 #include "symfm6d/preprocess/neighbours.h"
+#include "symfm6d/preprocess/rank_key.h"
 
 #include <algorithm>
-#include <cstring>
 #include <limits>
 #include <utility>
 
@@ -45,15 +45,6 @@ inline float BoxDistance(const Node& node, const float* q) {
   return d;
 }
 
-// A candidate's rank: its squared distance (>= 0, whose float bits order as integers) above its
-// index in the cloud, so that ties go to the lower index and one integer comparison ranks.
-inline uint64_t RankKey(float squared_distance, uint32_t index) {
-  uint32_t bits;
-  std::memcpy(&bits, &squared_distance, sizeof bits);
-  return static_cast<uint64_t>(bits) << 32 | index;
-}
-inline uint32_t KeyIndex(uint64_t key) { return static_cast<uint32_t>(key); }
-
 // The k nearest candidates offered so far, by rank (RankKey): the result does not depend on the
 // order in which points are offered. Until k were accepted, the missing ones are placeholders
 // that rank like a point at the bound with index 0, so that only points strictly nearer than the
@@ -66,12 +57,7 @@ class KnnResult {
     std::fill_n(keys_, k_, placeholder_);
   }
   /// The k-th squared distance so far (the bound until k were accepted).
-  float worst_distance() const {
-    const uint32_t bits = static_cast<uint32_t>(keys_[k_ - 1] >> 32);
-    float distance;
-    std::memcpy(&distance, &bits, sizeof bits);
-    return distance;
-  }
+  float worst_distance() const { return KeyDistance(keys_[k_ - 1]); }
   bool full() const { return keys_[k_ - 1] < placeholder_; }
   void Offer(uint64_t key) {
     if (key >= keys_[k_ - 1]) return;

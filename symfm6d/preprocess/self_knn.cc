@@ -9,6 +9,7 @@
 #include "symfm6d/core/check.h"
 #include "symfm6d/core/vector_clones.h"
 #include "symfm6d/preprocess/neighbours.h"
+#include "symfm6d/preprocess/rank_key.h"
 
 #include <algorithm>
 #include <cmath>
@@ -23,13 +24,6 @@ namespace {
 // Points in a point's own cube that the cube side aims at. 6 to 20 were within 10 % on 3- and
 // 5-view samples.
 constexpr double kOccupancy = 8;
-
-// As KdTree's: the squared distance's bits above the index, so that ties go to the lower index.
-inline uint64_t RankKey(float squared_distance, uint32_t index) {
-  uint32_t bits;
-  std::memcpy(&bits, &squared_distance, sizeof bits);
-  return static_cast<uint64_t>(bits) << 32 | index;
-}
 
 // Squared distances from q to `count` candidates (coordinates one array each), summed in
 // KdTree's order.
@@ -58,7 +52,7 @@ SYMFM6D_VECTOR_CLONES uint64_t SmallestKeys(const uint64_t* __restrict keys,
     const uint64_t key = keys[i];
     int rank = 0;
     for (int j = 0; j < count; ++j) rank += keys[j] < key;
-    if (rank < k) out[rank] = static_cast<uint32_t>(key);
+    if (rank < k) out[rank] = KeyIndex(key);
     if (rank == k - 1) kth = key;
   }
   return kth;
@@ -221,8 +215,7 @@ class CubeSearch {
       m = k_;
     }
     int64_t* row = &(*out_)[static_cast<size_t>(query) * k_];
-    const auto kth_bits = static_cast<uint32_t>(SmallestKeys(keys_.data(), m, k_, row) >> 32);
-    std::memcpy(&last_kth_, &kth_bits, sizeof last_kth_);
+    last_kth_ = KeyDistance(SmallestKeys(keys_.data(), m, k_, row));
     return true;
   }
 
@@ -335,7 +328,7 @@ std::vector<int64_t> SelfKnn(const Eigen::Matrix3Xf& cloud, int k) {
     std::nth_element(keys.begin(), keys.begin() + (k - 1), keys.end());
     std::sort(keys.begin(), keys.begin() + k);
     for (int j = 0; j < k; ++j) {
-      out[static_cast<size_t>(i) * k + j] = static_cast<uint32_t>(keys[static_cast<size_t>(j)]);
+      out[static_cast<size_t>(i) * k + j] = KeyIndex(keys[static_cast<size_t>(j)]);
     }
   }
   return out;
