@@ -687,23 +687,22 @@ class StageP2r {
       }
     }
     const bool last_use = --uses_[key] == 0;
-    if (finest == stride) {
-      std::vector<std::vector<int64_t>> out = last_use ? std::move(searched) : searched;
-      if (last_use) searched_.erase(key);
-      return out;
-    }
-    const int step = stride / finest;
     std::vector<std::vector<int64_t>> out;
-    for (size_t v = 0; v < trees_->size(); ++v) {
-      const XyzMap& map = trees_->map(v);
-      const int fine_w = (map.width + finest - 1) / finest;
-      const int grid_w = (map.width + stride - 1) / stride;
-      const int grid_h = (map.height + stride - 1) / stride;
-      std::vector<int64_t>& picked = out.emplace_back(static_cast<size_t>(grid_w) * grid_h);
-      for (int r = 0; r < grid_h; ++r) {
-        for (int c = 0; c < grid_w; ++c) {
-          picked[static_cast<size_t>(r) * grid_w + c] =
-              searched[v][static_cast<size_t>(r) * step * fine_w + static_cast<size_t>(c) * step];
+    if (finest == stride) {
+      out = last_use ? std::move(searched) : searched;
+    } else {
+      const int step = stride / finest;
+      for (size_t v = 0; v < trees_->size(); ++v) {
+        const XyzMap& map = trees_->map(v);
+        const int fine_w = (map.width + finest - 1) / finest;
+        const int grid_w = (map.width + stride - 1) / stride;
+        const int grid_h = (map.height + stride - 1) / stride;
+        std::vector<int64_t>& picked = out.emplace_back(static_cast<size_t>(grid_w) * grid_h);
+        for (int r = 0; r < grid_h; ++r) {
+          for (int c = 0; c < grid_w; ++c) {
+            picked[static_cast<size_t>(r) * grid_w + c] =
+                searched[v][static_cast<size_t>(r) * step * fine_w + static_cast<size_t>(c) * step];
+          }
         }
       }
     }
