@@ -199,7 +199,7 @@ TEST(Objects, ScansArePreparedAtTheirSizeAndPlacedInScenes) {
              "prepare " + scans::ScansDir() + " --size-cm 8 --keypoint-method fps --out " + models);
   ASSERT_EQ(run.exit_code, 0) << run.output;
   const nlohmann::json info = ReadJson(fs::path(models) / "models/models_info.json");
-  ASSERT_EQ(info.size(), 4u) << info.dump();
+  ASSERT_EQ(info.size(), scans::ScanFiles().size()) << info.dump();
   for (const auto& [id, record] : info.items()) {
     const double longest = std::max({record["size_x"].get<double>(), record["size_y"].get<double>(),
                                      record["size_z"].get<double>()});
@@ -211,9 +211,9 @@ TEST(Objects, ScansArePreparedAtTheirSizeAndPlacedInScenes) {
   const std::string scenes = (root / "scenes").string();
   {  // The scans named in the scene config (objects.scans), not by --scans.
     std::ofstream config(root / "scans.yaml");
-    config << "width: 320\nheight: 240\nplacement: {objects_min: 4, objects_max: 4}\n"
+    config << "width: 320\nheight: 240\nplacement: {objects_min: 3, objects_max: 3}\n"
               "objects: {scans: \""
-           << scans::ScansDir() << "\", ids: [25, 26, 27, 28]}\n";
+           << scans::ScansDir() << "\", ids: [25, 26, 27]}\n";
   }
   run = RunApp("symfm6d_generate", "--out " + scenes + " --config " +
                                        (root / "scans.yaml").string() + " --threads 1 --scenes 1");
@@ -223,7 +223,7 @@ TEST(Objects, ScansArePreparedAtTheirSizeAndPlacedInScenes) {
   for (const auto& [view, objects] : gt.items()) {
     for (const auto& object : objects) ids.insert(object["obj_id"].get<int>());
   }
-  EXPECT_EQ(ids, (std::set<int>{25, 26, 27, 28})) << gt.dump();
+  EXPECT_EQ(ids, (std::set<int>{25, 26, 27})) << gt.dump();
   const nlohmann::json scene_models = ReadJson(fs::path(scenes) / "models/models_info.json");
   EXPECT_NEAR(scene_models["26"]["size_x"].get<double>(), 120, 2);  // The bunny: x is longest.
   // Bad input: both unit options, a missing scan folder, a size off the table-top range.

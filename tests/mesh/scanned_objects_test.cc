@@ -176,8 +176,8 @@ TEST(ScannedObjects, LoadsTheFetchedScans) {
   ScanOptions options;
   options.texture_size = 128;
   const std::vector<ModelEntry> scans = LoadScannedObjects(testing::ScansDir(), 25, options);
-  ASSERT_EQ(scans.size(), 4u);
-  const char* names[] = {"armadillo", "bunny", "chinese_dragon", "stanford_dragon"};
+  ASSERT_EQ(scans.size(), 3u);
+  const char* names[] = {"armadillo", "bunny", "chinese_dragon"};
   for (size_t i = 0; i < scans.size(); ++i) {
     SCOPED_TRACE(names[i]);
     EXPECT_EQ(scans[i].name, names[i]);

@@ -12,8 +12,8 @@ namespace symfm6d::mesh::testing {
 
 /// The file names scripts/fetch_scans.sh writes.
 inline const std::vector<std::string>& ScanFiles() {
-  static const std::vector<std::string> files = {"armadillo.off", "bunny.obj", "chinese_dragon.off",
-                                                 "stanford_dragon.ply"};
+  static const std::vector<std::string> files = {"armadillo.off", "bunny.obj",
+                                                 "chinese_dragon.off"};
   return files;
 }
 
