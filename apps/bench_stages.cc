@@ -71,6 +71,7 @@ data::Targets RandomTargets(int64_t points,
   const torch::Tensor foreground = (torch::rand({1, n}) < 0.3).to(torch::kLong);
   t.labels =
       torch::randint(1, n_classes, {1, n}, torch::TensorOptions().dtype(torch::kLong)) * foreground;
+  t.instances = t.labels - 1;  // One instance per class.
   t.kp_offsets = 0.05 * torch::randn({1, n, k, 3});
   t.ctr_offsets = 0.05 * torch::randn({1, n, 1, 3});
   t.sym_kp_offsets = 0.05 * torch::randn({1, n, s, k, 3});

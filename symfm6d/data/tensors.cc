@@ -80,15 +80,18 @@ Batch ToBatch(const preprocess::Sample& sample) {
   const preprocess::PointTargets& t = sample.targets;
   const int64_t kps = t.num_keypoints, s = t.num_hypotheses;
   Targets& out = batch.targets;
+  SYMFM6D_CHECK(static_cast<int64_t>(t.object_of_point.size()) == total,
+                "ToBatch: ", t.object_of_point.size(), " object indices for ", total, " points");
   out.labels = torch::from_blob(const_cast<int32_t*>(t.labels.data()), {1, total}, torch::kInt32)
                    .to(torch::kInt64);
+  out.instances =
+      torch::from_blob(const_cast<int32_t*>(t.object_of_point.data()), {1, total}, torch::kInt32)
+          .to(torch::kInt64);
   out.kp_offsets = RowMajor(t.kp_offsets, {1, total, kps, 3});
   out.ctr_offsets = RowMajor(t.ctr_offsets, {1, total, 1, 3});
   // The offsets to every hypothesis, point − hypothesis target, written in one pass: zero in the
   // slots past an object's hypotheses and for the background.
   const int64_t objects = static_cast<int64_t>(t.hypothesis_targets.size());
-  SYMFM6D_CHECK(static_cast<int64_t>(t.object_of_point.size()) == total,
-                "ToBatch: ", t.object_of_point.size(), " object indices for ", total, " points");
   for (int64_t o = 0; o < objects; ++o) {
     const int64_t hypotheses = t.HypothesesOf(static_cast<size_t>(o));
     SYMFM6D_CHECK(hypotheses >= 1 && hypotheses <= s, "ToBatch: object ", o, " has ", hypotheses,
@@ -147,6 +150,7 @@ Batch Collate(const std::vector<Batch>& batches) {
     out.targets.*member = torch::cat(parts);
   };
   cat(&Targets::labels, "labels");
+  cat(&Targets::instances, "instances");
   cat(&Targets::kp_offsets, "kp_offsets");
   cat(&Targets::ctr_offsets, "ctr_offsets");
   cat(&Targets::sym_kp_offsets, "sym_kp_offsets");
@@ -181,8 +185,8 @@ Batch ToDevice(const Batch& batch, const torch::Device& device) {
   move_all(in.p2r_up_nei_idx);
   in.choose = move(in.choose);
   Targets& t = out.targets;
-  for (torch::Tensor* target : {&t.labels, &t.kp_offsets, &t.ctr_offsets, &t.sym_kp_offsets,
-                                &t.sym_ctr_offsets, &t.sym_valid}) {
+  for (torch::Tensor* target : {&t.labels, &t.instances, &t.kp_offsets, &t.ctr_offsets,
+                                &t.sym_kp_offsets, &t.sym_ctr_offsets, &t.sym_valid}) {
     *target = move(*target);
   }
   return out;

@@ -13,7 +13,8 @@ namespace symfm6d::data {
 
 /// Training targets of a batch (B samples, N points each, K keypoints, S hypothesis slots).
 struct Targets {
-  torch::Tensor labels;  ///< [B, N] int64 class ids, 0 = background.
+  torch::Tensor labels;     ///< [B, N] int64 class ids, 0 = background.
+  torch::Tensor instances;  ///< [B, N] int64 object instance of the sample, −1 = background.
   torch::Tensor
       kp_offsets;  ///< [B, N, K, 3] float: point − keypoint (the reference's kp_targ_ofst).
   torch::Tensor ctr_offsets;      ///< [B, N, 1, 3] float: point − centre.

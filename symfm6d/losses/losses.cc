@@ -38,30 +38,29 @@ torch::Tensor OffsetL1Loss(const torch::Tensor& pred,
 torch::Tensor ChooseHypotheses(const torch::Tensor& pred,
                                const torch::Tensor& sym_targets,
                                const torch::Tensor& sym_valid,
-                               const torch::Tensor& labels) {
+                               const torch::Tensor& instances) {
   torch::NoGradGuard no_grad;
   const int64_t b = pred.size(0), n = pred.size(1), s = sym_targets.size(2);
   SYMFM6D_CHECK_SHAPE(sym_targets, {b, n, -1, pred.size(2), 3});
   SYMFM6D_CHECK_SHAPE(sym_valid, {b, n, s});
-  // Per point and hypothesis: Σ_k ‖pred − target_s‖₂.
+  SYMFM6D_CHECK(instances.defined(), "ChooseHypotheses: the targets have no instance indices");
+  SYMFM6D_CHECK_SHAPE(instances, {b, n});
+  const torch::Tensor foreground = instances >= 0;  // [B, N]
+  const int64_t objects = b * n > 0 ? instances.max().item<int64_t>() + 1 : 0;
+  if (objects <= 0) return torch::zeros({b, n}, instances.options().dtype(torch::kInt64));
+  // Per point and hypothesis: Σ_k ‖pred − target_s‖₂, summed over each instance's points.
   const torch::Tensor distance = (pred.unsqueeze(2) - sym_targets).norm(2, 4).sum(3);  // [B, N, S]
-  torch::Tensor chosen = torch::zeros({b, n}, torch::kInt64);
-  const torch::Tensor labels_cpu = labels.to(torch::kCPU);
-  for (int64_t i = 0; i < b; ++i) {
-    const torch::Tensor classes = std::get<0>(torch::_unique(labels_cpu[i]));
-    for (int64_t c = 0; c < classes.size(0); ++c) {
-      const int64_t label = classes[c].item<int64_t>();
-      if (label <= 0) continue;
-      const torch::Tensor mask = (labels[i] == label);
-      const torch::Tensor object_valid =
-          sym_valid[i].index({mask}).all(0);                   // Valid for all its points.
-      torch::Tensor score = distance[i].index({mask}).sum(0);  // [S]
-      score = torch::where(object_valid, score, torch::full_like(score, INFINITY));
-      const int64_t best = score.argmin().item<int64_t>();
-      chosen[i].index_put_({mask.to(torch::kCPU)}, best);
-    }
-  }
-  return chosen.to(pred.device());
+  const torch::Tensor object = instances.clamp_min(0).to(torch::kInt64);               // [B, N]
+  const torch::Tensor index = object.unsqueeze(2).expand({b, n, s});
+  const torch::Tensor fg = foreground.unsqueeze(2).to(distance.dtype());
+  const torch::Tensor score =
+      torch::zeros({b, objects, s}, distance.options()).scatter_add_(1, index, distance * fg);
+  // A hypothesis counts only when it is valid for every point of the instance.
+  const torch::Tensor invalid = torch::zeros({b, objects, s}, distance.options())
+                                    .scatter_add_(1, index, (~sym_valid).to(distance.dtype()) * fg);
+  const torch::Tensor best =
+      torch::where(invalid > 0, torch::full_like(score, INFINITY), score).argmin(2);  // [B, O]
+  return best.gather(1, object) * foreground.to(torch::kInt64);
 }
 
 LossTerms ComputeLoss(const models::ModelOutput& output,
@@ -79,8 +78,8 @@ LossTerms ComputeLoss(const models::ModelOutput& output,
   if (options.symmetry_aware) {
     // As the reference: the keypoints and the centre each take their closest hypothesis.
     terms.chosen_hypothesis = ChooseHypotheses(kp_pred.detach(), targets.sym_kp_offsets,
-                                               targets.sym_valid, targets.labels);
-    ctr_choice = ChooseHypotheses(ctr_pred.detach(), sym_ctr, targets.sym_valid, targets.labels);
+                                               targets.sym_valid, targets.instances);
+    ctr_choice = ChooseHypotheses(ctr_pred.detach(), sym_ctr, targets.sym_valid, targets.instances);
   } else {
     terms.chosen_hypothesis =
         torch::zeros({b, n}, torch::TensorOptions().dtype(torch::kInt64).device(kp_pred.device()));

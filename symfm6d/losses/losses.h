@@ -43,14 +43,15 @@ torch::Tensor OffsetL1Loss(const torch::Tensor& pred,
                            const torch::Tensor& target,
                            const torch::Tensor& labels);
 
-/// For every batch element and every object (points sharing a class id), the hypothesis s that
-/// minimises Σ_points Σ_k ‖pred − target_s‖₂ over the valid ones, without gradient.
-/// pred: [B, N, K, 3]; sym_targets: [B, N, S, K, 3]; sym_valid: [B, N, S]; labels: [B, N].
-/// Returns [B, N] int64 (0 on background).
+/// For every batch element and every object instance (points sharing an instance index, so two
+/// instances of one class choose apart), the hypothesis s that minimises
+/// Σ_points Σ_k ‖pred − target_s‖₂ over the hypotheses valid for all its points, without gradient.
+/// pred: [B, N, K, 3]; sym_targets: [B, N, S, K, 3]; sym_valid: [B, N, S]; instances: [B, N]
+/// int64 (−1 = background). Returns [B, N] int64 (0 on background).
 torch::Tensor ChooseHypotheses(const torch::Tensor& pred,
                                const torch::Tensor& sym_targets,
                                const torch::Tensor& sym_valid,
-                               const torch::Tensor& labels);
+                               const torch::Tensor& instances);
 
 /// The whole objective for a network output and a batch's targets.
 LossTerms ComputeLoss(const models::ModelOutput& output,

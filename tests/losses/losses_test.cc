@@ -38,6 +38,7 @@ TEST(OffsetL1Loss, NormalisedByForegroundPointsPerBatchAndSummedOverKeypoints) {
 data::Targets SymTargets() {
   data::Targets t;
   t.labels = torch::tensor({1, 1, 2, 2, 0}, torch::kInt64).view({1, 5});
+  t.instances = torch::tensor({0, 0, 1, 1, -1}, torch::kInt64).view({1, 5});
   t.sym_kp_offsets = torch::zeros({1, 5, 3, 1, 3});
   for (int s = 0; s < 3; ++s) {
     for (int i = 0; i < 4; ++i)
@@ -80,6 +81,42 @@ TEST(ComputeLoss, SymmetryAwareLossPicksTheClosestValidHypothesisPerObject) {
   const LossTerms plain = ComputeLoss(Output(2.f, 2.f), targets, options);
   EXPECT_EQ(plain.chosen_hypothesis.abs().sum().item<int64_t>(), 0);
   EXPECT_NEAR(plain.kp.item<double>(), 8.0 / 4.001, 1e-6);
+}
+
+// Two instances of one symmetric class in different poses: each instance's prediction matches
+// another hypothesis, and each must get its own (one choice per class would give both the
+// hypothesis of their summed scores).
+TEST(ComputeLoss, TwoInstancesOfOneClassChooseTheirHypothesesApart) {
+  data::Targets targets = SymTargets();
+  targets.labels = torch::tensor({4, 4, 4, 4, 4, 4, 0}, torch::kInt64).view({1, 7});
+  targets.instances = torch::tensor({0, 0, 0, 1, 1, 1, -1}, torch::kInt64).view({1, 7});
+  // Hypothesis s: x = s for instance 0, x = 10 + s for instance 1 (its other pose).
+  targets.sym_kp_offsets = torch::zeros({1, 7, 3, 1, 3});
+  for (int s = 0; s < 3; ++s) {
+    for (int i = 0; i < 6; ++i)
+      targets.sym_kp_offsets[0][i][s][0][0] = static_cast<float>(i < 3 ? s : 10 + s);
+  }
+  targets.sym_ctr_offsets = torch::zeros({1, 7, 3, 3});
+  targets.sym_valid = torch::ones({1, 7, 3}, torch::kBool);
+  targets.kp_offsets = targets.sym_kp_offsets.select(2, 0);
+  targets.ctr_offsets = torch::zeros({1, 7, 1, 3});
+  models::ModelOutput out;
+  out.seg_logits = torch::zeros({1, 5, 7});
+  // Instance 0 predicts its hypothesis 2 exactly, instance 1 its hypothesis 0 (x = 10), except
+  // for one point at 11.4: summed over the class, hypothesis 2 would win for both.
+  const torch::Tensor kp =
+      torch::tensor({2.f, 2.f, 2.f, 10.f, 10.f, 11.4f, 0.f}).view({1, 1, 7, 1});
+  out.kp_offsets = torch::cat({kp, torch::zeros({1, 1, 7, 2})}, 3);
+  out.ctr_offsets = torch::zeros({1, 1, 7, 3});
+  const LossTerms terms = ComputeLoss(out, targets, LossOptions());
+  for (int i = 0; i < 3; ++i) EXPECT_EQ(terms.chosen_hypothesis[0][i].item<int64_t>(), 2) << i;
+  for (int i = 3; i < 6; ++i) EXPECT_EQ(terms.chosen_hypothesis[0][i].item<int64_t>(), 0) << i;
+  EXPECT_EQ(terms.chosen_hypothesis[0][6].item<int64_t>(), 0);
+  // Only point 5 is off its instance's chosen target: 1.4 / (6 + 1e-3).
+  EXPECT_NEAR(terms.kp.item<double>(), 1.4 / 6.001, 1e-5);
+  // Without instance indices the choice cannot be made per object: an error, not a guess.
+  targets.instances = torch::Tensor();
+  EXPECT_THROW(ComputeLoss(out, targets, LossOptions()), core::Error);
 }
 
 TEST(ComputeLoss, WeightsAndGradientsReachThePrediction) {
