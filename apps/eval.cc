@@ -152,6 +152,7 @@ void RunModelEval(const CommonFlags& common, const EvalFlags& flags) {
   const data::ObjectModels models =
       data::LoadObjectModels(io::ParseDatasetFormat(config.data.format, "data.format"),
                              config.data.dataset, config.data.objects);
+  config.CheckObjects(models, config.data.dataset);
   auto dataset = std::make_shared<const data::MultiViewDataset>(
       config.DatasetOptionsFor(split, false, common.seed), models);
   fs::create_directories(flags.out);

@@ -177,6 +177,7 @@ void RunInfer(const CommonFlags& common, const InferFlags& flags) {
           : io::DatasetFormat::kBop;
   const data::ObjectModels models =
       data::LoadObjectModels(models_format, models_dir, config.data.objects);
+  config.CheckObjects(models, models_dir);
   models::PoseNet model = models::CreateModel(config.model.model, config.model.options);
   engine::LoadCheckpoint(flags.checkpoint, *model, nullptr, nullptr,
                          engine::ArchitectureString(config.model));

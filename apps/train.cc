@@ -133,11 +133,7 @@ void RunTrain(const CommonFlags& common, const TrainFlags& flags, int argc, char
     object_models =
         data::LoadObjectModels(io::ParseDatasetFormat(config.data.format, "data.format"),
                                config.data.dataset, config.data.objects);
-    for (const auto& [id, object] : object_models) {
-      SYMFM6D_CHECK(id < config.model.options.n_classes(), config.data.dataset,
-                    "/models: object id ", id, " needs model.n_classes > ", id, " (it is ",
-                    config.model.options.n_classes(), ")");
-    }
+    config.CheckObjects(object_models, config.data.dataset);
     train_set = std::make_shared<const data::MultiViewDataset>(
         config.DatasetOptionsFor(config.data.train_split, true, common.seed), object_models);
     if (data::SplitExists(io::ParseDatasetFormat(config.data.format, "data.format"),

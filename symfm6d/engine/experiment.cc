@@ -39,7 +39,9 @@ TrainerOptions::Schedule ParseSchedule(const std::string& name, const std::strin
   if (name == "constant") return TrainerOptions::Schedule::kConstant;
   if (name == "cyclic") return TrainerOptions::Schedule::kCyclic;
   if (name == "plateau") return TrainerOptions::Schedule::kPlateau;
-  SYMFM6D_THROW(source, ": train.schedule must be constant, cyclic or plateau, got '", name, "'");
+  if (name == "cosine") return TrainerOptions::Schedule::kCosine;
+  SYMFM6D_THROW(source, ": train.schedule must be constant, cyclic, plateau or cosine, got '", name,
+                "'");
 }
 
 const char* ScheduleName(TrainerOptions::Schedule s) {
@@ -50,6 +52,8 @@ const char* ScheduleName(TrainerOptions::Schedule s) {
       return "cyclic";
     case TrainerOptions::Schedule::kPlateau:
       return "plateau";
+    case TrainerOptions::Schedule::kCosine:
+      return "cosine";
   }
   return "?";
 }
@@ -129,6 +133,9 @@ const std::vector<Key>& KeyTable() {
       SYMFM6D_KEY("train.cyclic_step_size", int64_t, train.cyclic_step_size),
       SYMFM6D_KEY("train.plateau_factor", double, train.plateau_factor),
       SYMFM6D_KEY("train.plateau_patience", int, train.plateau_patience),
+      SYMFM6D_KEY("train.warmup_steps", int64_t, train.warmup_steps),
+      SYMFM6D_KEY("train.min_lr", double, train.min_lr),
+      SYMFM6D_KEY("train.precise_bn_samples", int, train.precise_bn_samples),
       SYMFM6D_KEY("train.clip_grad_norm", double, train.clip_grad_norm),
       SYMFM6D_KEY("train.max_steps", int64_t, train.max_steps),
       SYMFM6D_KEY("train.init_checkpoint", std::string, init_checkpoint),
@@ -317,6 +324,9 @@ void ExperimentConfig::Check() const {
     SYMFM6D_CHECK(data.objects.num_keypoints == model.options.n_keypoints(), "data.num_keypoints (",
                   data.objects.num_keypoints, ") must equal the model's n_keypoints (",
                   model.options.n_keypoints(), ")");
+    SYMFM6D_CHECK(model.model != "ffb6d" || data.num_views == 1,
+                  "model: ffb6d takes one view, but data.num_views is ", data.num_views,
+                  "; use --set data.num_views=1 or model: symfm6d");
     CheckPointsForViews(data.num_views);
     data.sample.Check();
     data.augmentation.Check();
@@ -330,6 +340,10 @@ void ExperimentConfig::Check() const {
     SYMFM6D_CHECK(train.lr > 0, "train.lr must be > 0");
     SYMFM6D_CHECK(train.clip_grad_norm >= 0, "train.clip_grad_norm must be >= 0");
     SYMFM6D_CHECK(train.bucket_mb > 0, "train.bucket_mb must be > 0, got ", train.bucket_mb);
+    SYMFM6D_CHECK(train.warmup_steps >= 0, "train.warmup_steps must be >= 0");
+    SYMFM6D_CHECK(train.min_lr >= 0 && train.min_lr <= train.lr,
+                  "train.min_lr must be in [0, train.lr]");
+    SYMFM6D_CHECK(train.precise_bn_samples >= 0, "train.precise_bn_samples must be >= 0");
     dist.Check();
     SYMFM6D_CHECK(
         train.schedule != TrainerOptions::Schedule::kCyclic || train.cyclic_max_lr >= train.lr,
@@ -349,6 +363,23 @@ void ExperimentConfig::CheckPointsForViews(int num_views) const {
                 num_views, " view(s) leaves ", last,
                 " points in the last RandLA-Net layer, fewer than knn = ", model.options.knn(),
                 "; use more points per view (--set data.points_per_view=...)");
+}
+
+void ExperimentConfig::CheckObjects(const data::ObjectModels& models,
+                                    const std::string& dataset) const {
+  int max_id = 0;
+  for (const auto& [id, object] : models) max_id = std::max(max_id, id);
+  SYMFM6D_CHECK(models.empty() || max_id < model.options.n_classes(), dataset,
+                "/models: object id ", max_id, " needs model.n_classes >= ", max_id + 1, " (it is ",
+                model.options.n_classes(), "): set n_classes: ", max_id + 1,
+                " (or more) in the model configuration (the key 'model')");
+  for (const auto& [id, object] : models) {
+    const int hypotheses = static_cast<int>(object.hypotheses.size());
+    SYMFM6D_CHECK(hypotheses <= data.sample.num_hypotheses, dataset, "/models: object ", id, " (",
+                  object.name, ") has ", hypotheses, " symmetry hypotheses, more than the ",
+                  data.sample.num_hypotheses, " slots of data.num_hypotheses; use --set ",
+                  "data.num_hypotheses=", hypotheses, " (or fewer data.continuous_steps)");
+  }
 }
 
 data::DatasetOptions ExperimentConfig::DatasetOptionsFor(const std::string& split,

@@ -68,6 +68,10 @@ struct ExperimentConfig {
   /// last RandLA-Net layer than the model's knn (Check does this for data.num_views; inference
   /// may run on fewer views).
   void CheckPointsForViews(int num_views) const;
+  /// Throws naming the key to change when an object of `models` cannot be trained or scored with
+  /// this configuration: an id not below model.n_classes, or more symmetry hypotheses than
+  /// data.num_hypotheses slots. `dataset` names the models' folder in the message.
+  void CheckObjects(const data::ObjectModels& models, const std::string& dataset) const;
 };
 
 /// The architecture string written into checkpoints: the registry name and every option that

@@ -54,8 +54,8 @@ TEST(ExperimentConfig, WrongTypesAndRangesAreErrors) {
       ErrorOf([&] { ParseExperimentConfig("train:\n  epochs: many\n", "b.yaml", "", config); });
   EXPECT_NE(type.find("b.yaml: key 'train.epochs' has the wrong type"), std::string::npos) << type;
   const std::string schedule =
-      ErrorOf([&] { ParseExperimentConfig("train:\n  schedule: cosine\n", "c.yaml", "", config); });
-  EXPECT_NE(schedule.find("constant, cyclic or plateau"), std::string::npos) << schedule;
+      ErrorOf([&] { ParseExperimentConfig("train:\n  schedule: linear\n", "c.yaml", "", config); });
+  EXPECT_NE(schedule.find("constant, cyclic, plateau or cosine"), std::string::npos) << schedule;
   ExperimentConfig range;
   ApplyOverrides({"data.num_views=0"}, range);
   const std::string check = ErrorOf([&] { range.Check(); });
@@ -141,6 +141,40 @@ TEST(ExperimentConfig, TooFewPointsForTheViewsNameTheKey) {
   EXPECT_NE(error.find("data.points_per_view = 512 with 1 view(s) leaves 8 points"),
             std::string::npos)
       << error;
+}
+
+// Configurations that cannot work are refused when they are loaded, naming the key to change.
+TEST(ExperimentConfig, ImpossibleCombinationsNameTheKeyToChange) {
+  ExperimentConfig config;
+  ParseExperimentConfig("model: {model: ffb6d, resnet_depth: 18}\ndata: {num_views: 3}\n",
+                        "ffb6d.yaml", "", config);
+  std::string error = ErrorOf([&] { config.Check(); });
+  EXPECT_NE(error.find("data.num_views=1"), std::string::npos) << error;
+  EXPECT_NE(error.find("ffb6d"), std::string::npos) << error;
+  config.data.num_views = 1;
+  EXPECT_NO_THROW(config.Check());
+
+  // The objects of a dataset: ids must fit n_classes (22 in cpu_small.yaml: ids up to 21), and
+  // hypotheses the slots (16).
+  config = LoadExperimentConfig(std::string(SYMFM6D_SOURCE_DIR) + "/configs/train/main.yaml");
+  data::ObjectModels models;
+  models[21].name = "obj_000021";
+  models[21].hypotheses.resize(16);
+  EXPECT_NO_THROW(config.CheckObjects(models, "data/x"));
+  models[20].name = "obj_000020";  // As the plain can: two continuous axes, 32 hypotheses.
+  models[20].hypotheses.resize(32);
+  error = ErrorOf([&] { config.CheckObjects(models, "data/x"); });
+  EXPECT_NE(error.find("data.num_hypotheses=32"), std::string::npos) << error;
+  EXPECT_NE(error.find("obj_000020"), std::string::npos) << error;
+  config.data.sample.num_hypotheses = 32;
+  EXPECT_NO_THROW(config.CheckObjects(models, "data/x"));
+  models[24].name = "obj_000024";
+  models[24].hypotheses.resize(1);
+  error = ErrorOf([&] { config.CheckObjects(models, "data/x"); });
+  EXPECT_NE(error.find("data/x/models: object id 24 needs model.n_classes >= 25"),
+            std::string::npos)
+      << error;
+  EXPECT_NE(error.find("set n_classes: 25"), std::string::npos) << error;
 }
 
 TEST(ExperimentConfig, EveryKeyHasADocumentedDefault) {
