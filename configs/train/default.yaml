@@ -39,10 +39,16 @@ train:
   optimizer: adam             # adam (the references') | sgd (with momentum)
   momentum: 0.9               # sgd only
   schedule: constant          # constant | cyclic (FFB6D: lr..cyclic_max_lr) | plateau (SyMFM6D)
+                              # | cosine (linear warm-up to lr, then a half cosine to min_lr)
   cyclic_max_lr: 0.001
   cyclic_step_size: 1000      # iterations up (and down) of the cyclic schedule
   plateau_factor: 0.5         # plateau: multiply lr by this when the validation loss stalls
   plateau_patience: 3         # epochs
+  warmup_steps: 0             # cosine: iterations of linear warm-up
+  min_lr: 0                   # cosine: the rate of the last step
+  precise_bn_samples: 0       # > 0: batch-norm statistics re-estimated over this many training
+                              # samples before every validation and checkpoint (0: the layers'
+                              # running averages; RandLA-Net's momentum keeps ~the last sample's)
   clip_grad_norm: 0           # > 0: clip the global gradient norm
   max_steps: -1               # stop after this many optimiser steps (-1: run all epochs)
   init_checkpoint: ""         # start from these weights (e.g. a single-view run's best.pt)

@@ -26,6 +26,28 @@ double CyclicLr::At(int64_t iteration) const {
   return base_lr + (max_lr - base_lr) * fraction;
 }
 
+void WarmupCosineLr::Check() const {
+  SYMFM6D_CHECK(peak_lr > 0 && min_lr >= 0 && min_lr <= peak_lr,
+                "WarmupCosineLr: need 0 <= min_lr <= peak_lr and peak_lr > 0, got ", min_lr, ", ",
+                peak_lr);
+  SYMFM6D_CHECK(warmup_steps >= 0 && total_steps >= 1,
+                "WarmupCosineLr: need warmup_steps >= 0 and total_steps >= 1, got ", warmup_steps,
+                ", ", total_steps);
+}
+
+double WarmupCosineLr::At(int64_t iteration) const {
+  Check();
+  if (iteration < warmup_steps) {
+    return peak_lr * static_cast<double>(iteration + 1) / static_cast<double>(warmup_steps + 1);
+  }
+  const int64_t decay_steps = total_steps - 1 - warmup_steps;
+  if (decay_steps <= 0) return peak_lr;  // All warm-up: no room to decay.
+  if (iteration >= total_steps - 1) return min_lr;
+  const double fraction =
+      static_cast<double>(iteration - warmup_steps) / static_cast<double>(decay_steps);
+  return min_lr + 0.5 * (peak_lr - min_lr) * (1.0 + std::cos(M_PI * fraction));
+}
+
 void ReduceOnPlateau::Options::Check() const {
   SYMFM6D_CHECK(initial_lr > 0, "ReduceOnPlateau.initial_lr must be > 0");
   SYMFM6D_CHECK(factor > 0 && factor < 1, "ReduceOnPlateau.factor must be in (0, 1), got ", factor);

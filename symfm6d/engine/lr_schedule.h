@@ -20,6 +20,18 @@ struct CyclicLr {
   double At(int64_t iteration) const;
 };
 
+/// Linear warm-up from 0 to peak_lr over warmup_steps iterations, then a half cosine from peak_lr
+/// down to min_lr at iteration total_steps − 1 (min_lr after it): the run ends at its lowest rate.
+struct WarmupCosineLr {
+  double peak_lr = 1e-3;
+  double min_lr = 0.0;
+  int64_t warmup_steps = 0;
+  int64_t total_steps = 1;
+  void Check() const;
+  /// The learning rate at iteration `iteration` (0-based).
+  double At(int64_t iteration) const;
+};
+
 /// ReduceLROnPlateau(mode min, relative threshold): after more than `patience` epochs without a
 /// relative improvement of `threshold`, the rate is multiplied by `factor` (not below min_lr).
 class ReduceOnPlateau {

@@ -11,6 +11,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -26,6 +27,10 @@ void TrainerOptions::Check() const {
   SYMFM6D_CHECK(schedule != Schedule::kCyclic || cyclic_max_lr >= lr,
                 "train.cyclic_max_lr must be >= train.lr");
   SYMFM6D_CHECK(clip_grad_norm >= 0, "train.clip_grad_norm must be >= 0");
+  SYMFM6D_CHECK(warmup_steps >= 0, "train.warmup_steps must be >= 0, got ", warmup_steps);
+  SYMFM6D_CHECK(min_lr >= 0 && min_lr <= lr, "train.min_lr must be in [0, train.lr], got ", min_lr);
+  SYMFM6D_CHECK(precise_bn_samples >= 0, "train.precise_bn_samples must be >= 0, got ",
+                precise_bn_samples);
   SYMFM6D_CHECK(!run_dir.empty(), "train.run_dir must be set");
   SYMFM6D_CHECK(bucket_mb > 0, "train.bucket_mb must be > 0, got ", bucket_mb);
   SYMFM6D_CHECK(momentum >= 0 && momentum < 1, "train.momentum must be in [0, 1), got ", momentum);
@@ -76,7 +81,45 @@ void StateFromJson(const std::string& text, TrainingState* s) {
   s->schedule = j["schedule"].get<std::string>();
 }
 
+// Every batch norm of a module, 1-d and 2-d (the network's SyncBatchNorms derive from them).
+template <typename Fn>
+void ForEachBatchNorm(torch::nn::Module& module, Fn&& fn) {
+  for (const std::shared_ptr<torch::nn::Module>& m : module.modules()) {
+    if (auto* bn = dynamic_cast<torch::nn::BatchNorm1dImpl*>(m.get())) fn(*bn);
+    if (auto* bn = dynamic_cast<torch::nn::BatchNorm2dImpl*>(m.get())) fn(*bn);
+  }
+}
+
 }  // namespace
+
+int64_t RecomputeBatchNormStatistics(models::PoseNet& model,
+                                     BatchSource& source,
+                                     int64_t epoch,
+                                     int64_t samples) {
+  SYMFM6D_CHECK(samples >= 1, "RecomputeBatchNormStatistics: samples must be >= 1, got ", samples);
+  const torch::Device device = model->parameters().front().device();
+  std::vector<c10::optional<double>> momenta;
+  ForEachBatchNorm(*model, [&](auto& bn) {
+    momenta.push_back(bn.options.momentum());
+    bn.options.momentum(c10::nullopt);  // Cumulative average: factor 1 / batches seen.
+    bn.reset_running_stats();
+  });
+  model->train();
+  int64_t used = 0;
+  {
+    torch::NoGradGuard no_grad;
+    const int64_t n = std::min<int64_t>(samples, source.size());
+    for (int64_t i = 0; i < n; ++i) {
+      std::optional<data::Batch> batch = source.Get(epoch, i);
+      if (!batch.has_value()) continue;
+      model->forward(data::ToDevice(*batch, device).input);
+      ++used;
+    }
+  }
+  size_t next = 0;
+  ForEachBatchNorm(*model, [&](auto& bn) { bn.options.momentum(momenta[next++]); });
+  return used;
+}
 
 std::vector<EpochSummary> Train(models::PoseNet& model,
                                 BatchSource& source,
@@ -205,6 +248,13 @@ std::vector<EpochSummary> Train(models::PoseNet& model,
                 " samples, fewer than train.batch_size = ", options.batch_size,
                 world > 1 ? " times " + std::to_string(world) + " processes" : std::string());
   const int64_t batches_per_epoch = per_epoch / global_batch;
+  WarmupCosineLr cosine;
+  cosine.peak_lr = options.lr;
+  cosine.min_lr = options.min_lr;
+  cosine.warmup_steps = options.warmup_steps;
+  cosine.total_steps = batches_per_epoch * options.epochs;
+  if (options.max_steps >= 0) cosine.total_steps = std::min(cosine.total_steps, options.max_steps);
+  cosine.total_steps = std::max<int64_t>(cosine.total_steps, 1);
   std::ofstream metrics;
   if (lead) metrics.open(options.run_dir + "/metrics.jsonl", std::ios::app);
 
@@ -276,6 +326,8 @@ std::vector<EpochSummary> Train(models::PoseNet& model,
       const double data_end = step_timer.ElapsedSeconds();
       if (options.schedule == TrainerOptions::Schedule::kCyclic)
         SetLearningRate(optimizer, cyclic.At(state.step));
+      if (options.schedule == TrainerOptions::Schedule::kCosine)
+        SetLearningRate(optimizer, cosine.At(state.step));
       optimizer.zero_grad();
       models::ModelOutput output;
       {
@@ -365,6 +417,20 @@ std::vector<EpochSummary> Train(models::PoseNet& model,
     }
     const bool epoch_done = state.data_position + global_batch > per_epoch;
     summary.train_loss = loss_count > 0 ? loss_sum / static_cast<double>(loss_count) : 0.0;
+    if (epoch_done && options.precise_bn_samples > 0) {
+      // Rank 0's statistics for every rank, so that the replicas stay identical.
+      if (lead) {
+        core::Timer bn_timer;
+        const int64_t used =
+            RecomputeBatchNormStatistics(model, source, epoch, options.precise_bn_samples);
+        SYMFM6D_LOG_INFO("precise BN: batch-norm statistics of {} training samples ({:.1f} s)",
+                         used, bn_timer.ElapsedSeconds());
+      }
+      if (world > 1) {
+        std::vector<torch::Tensor> buffers = model->buffers();
+        group->BroadcastAll(buffers, 0);
+      }
+    }
     if (epoch_done) {
       if (validate) {
         if (lead) {

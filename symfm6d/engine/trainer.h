@@ -45,12 +45,19 @@ struct TrainerOptions {
   /// lr·sign(g) and turn rounding in near-zero gradients into differences of 2·lr).
   enum class Optimizer { kAdam, kSgd } optimizer = Optimizer::kAdam;
   double momentum = 0.9;  ///< kSgd.
-  enum class Schedule { kConstant, kCyclic, kPlateau } schedule = Schedule::kConstant;
+  enum class Schedule { kConstant, kCyclic, kPlateau, kCosine } schedule = Schedule::kConstant;
   double cyclic_max_lr = 1e-3;      ///< kCyclic: triangular between lr and this.
+  int64_t warmup_steps = 0;         ///< kCosine: linear warm-up iterations up to lr.
+  double min_lr = 0.0;              ///< kCosine: the rate of the run's last step.
   int64_t cyclic_step_size = 1000;  ///< kCyclic: iterations up (and down).
   double plateau_factor = 0.5;      ///< kPlateau: on the validation loss.
   int plateau_patience = 3;
   double clip_grad_norm = 0;  ///< > 0: clip the global gradient norm.
+  /// > 0: at the end of every epoch, before validation and checkpoints, the batch-norm running
+  /// statistics are recomputed as plain averages over this many training samples (precise BN);
+  /// 0: they are the layers' exponential averages (RandLA-Net's momentum 0.99 keeps about the
+  /// last sample's).
+  int precise_bn_samples = 0;
   losses::LossOptions loss;
   std::string run_dir;       ///< Checkpoints (last.pt, best.pt) and metrics.jsonl go here.
   std::string architecture;  ///< Written into checkpoints and checked on resume.
@@ -69,6 +76,15 @@ struct TrainerOptions {
   bool amp = false;         ///< CUDA: the forward pass under bfloat16 autocast.
   void Check() const;
 };
+
+/// Precise BN: resets the running statistics of every batch norm of `model` and recomputes them,
+/// in training mode without gradients, as the average over the first `samples` usable samples of
+/// `epoch` of `source` (each forward pass weighs 1/count). The momenta are restored afterwards.
+/// Returns the number of samples used. Leaves the model in training mode.
+int64_t RecomputeBatchNormStatistics(models::PoseNet& model,
+                                     BatchSource& source,
+                                     int64_t epoch,
+                                     int64_t samples);
 
 /// What a Train() call measured.
 struct TrainReport {

@@ -22,6 +22,25 @@ TEST(CyclicLr, TriangularUpAndDown) {
   EXPECT_THROW(lr.At(0), core::Error);
 }
 
+TEST(WarmupCosineLr, WarmsUpLinearlyThenEndsAtItsLowestRate) {
+  WarmupCosineLr lr;
+  lr.peak_lr = 1e-3;
+  lr.min_lr = 1e-5;
+  lr.warmup_steps = 4;
+  lr.total_steps = 25;  // Decay over iterations 4..24.
+  EXPECT_DOUBLE_EQ(lr.At(0), 0.2e-3);
+  EXPECT_DOUBLE_EQ(lr.At(3), 0.8e-3);
+  EXPECT_DOUBLE_EQ(lr.At(4), 1e-3);
+  EXPECT_NEAR(lr.At(14), 0.5 * (1e-3 + 1e-5), 1e-12);  // Half-way down the cosine.
+  EXPECT_DOUBLE_EQ(lr.At(24), 1e-5);                   // The last step: the lowest rate.
+  EXPECT_DOUBLE_EQ(lr.At(100), 1e-5);
+  for (int64_t i = 5; i < 25; ++i) EXPECT_LT(lr.At(i), lr.At(i - 1)) << i;
+  lr.warmup_steps = 30;  // All warm-up.
+  EXPECT_DOUBLE_EQ(lr.At(40), 1e-3);
+  lr.min_lr = 2e-3;
+  EXPECT_THROW(lr.At(0), core::Error);
+}
+
 TEST(ReduceOnPlateau, HalvesAfterPatienceEpochsWithoutImprovement) {
   ReduceOnPlateau::Options options;
   options.initial_lr = 1e-4;

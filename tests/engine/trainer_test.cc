@@ -4,8 +4,11 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
+#include <optional>
+#include <vector>
 
 #include "tests/testing/training_fixtures.h"
 
@@ -102,6 +105,75 @@ TEST(Train, ANanLossStopsWithAMessageAndKeepsTheLastCheckpoint) {
   }
   EXPECT_EQ(fs::last_write_time(options.run_dir + "/last.pt"), before);
   EXPECT_TRUE(IsValidCheckpoint(options.run_dir + "/last.pt"));
+}
+
+// Sample i of `inner` as sample i - offset.
+class ShiftedSource : public BatchSource {
+ public:
+  ShiftedSource(BatchSource& inner, int64_t offset) : inner_(inner), offset_(offset) {}
+  int64_t size() const override { return inner_.size() - offset_; }
+  std::optional<data::Batch> Get(int64_t epoch, int64_t index) override {
+    return inner_.Get(epoch, index + offset_);
+  }
+
+ private:
+  BatchSource& inner_;
+  int64_t offset_;
+};
+
+// The running statistics of every batch norm, in module order.
+std::vector<torch::Tensor> RunningStatistics(models::PoseNet& model) {
+  std::vector<torch::Tensor> stats;
+  for (const auto& m : model->modules()) {
+    if (auto* bn = dynamic_cast<torch::nn::BatchNorm1dImpl*>(m.get())) {
+      stats.push_back(bn->running_mean.clone());
+      stats.push_back(bn->running_var.clone());
+    }
+    if (auto* bn = dynamic_cast<torch::nn::BatchNorm2dImpl*>(m.get())) {
+      stats.push_back(bn->running_mean.clone());
+      stats.push_back(bn->running_var.clone());
+    }
+  }
+  return stats;
+}
+
+// Precise BN: the statistics become the plain average of the samples' batch statistics, whatever
+// they were before; the momenta are kept.
+TEST(RecomputeBatchNormStatistics, AveragesTheSamplesBatchStatistics) {
+  models::PoseNet model = TinyModel(/*dropout=*/false);
+  SyntheticSourceOptions relief;
+  relief.relief = true;
+  SyntheticSource source(3, relief);
+  ShiftedSource second(source, 1);
+  EXPECT_EQ(RecomputeBatchNormStatistics(model, source, 0, 1), 1);
+  const std::vector<torch::Tensor> first_only = RunningStatistics(model);
+  EXPECT_EQ(RecomputeBatchNormStatistics(model, second, 0, 1), 1);
+  const std::vector<torch::Tensor> second_only = RunningStatistics(model);
+  for (const torch::Tensor& buffer : model->buffers()) {
+    if (buffer.is_floating_point()) buffer.fill_(3.0);  // Garbage statistics.
+  }
+  EXPECT_EQ(RecomputeBatchNormStatistics(model, source, 0, 2), 2);
+  EXPECT_TRUE(model->is_training());
+  const std::vector<torch::Tensor> both = RunningStatistics(model);
+  ASSERT_GT(both.size(), 20u);
+  ASSERT_EQ(both.size(), first_only.size());
+  double largest_change = 0;
+  for (size_t i = 0; i < both.size(); ++i) {
+    const torch::Tensor expected = 0.5 * (first_only[i] + second_only[i]);
+    EXPECT_TRUE(torch::allclose(both[i], expected, 1e-4, 1e-6)) << "statistic " << i;
+    largest_change =
+        std::max(largest_change, (first_only[i] - second_only[i]).abs().max().item<double>());
+  }
+  EXPECT_GT(largest_change, 1e-3);  // The two samples differ: the average is not trivial.
+  EXPECT_EQ(RecomputeBatchNormStatistics(model, source, 0, 10), 3);  // The source has three.
+  int64_t momenta = 0;
+  for (const auto& m : model->modules()) {
+    if (auto* bn = dynamic_cast<torch::nn::BatchNorm1dImpl*>(m.get())) {
+      ASSERT_TRUE(bn->options.momentum().has_value());
+      ++momenta;
+    }
+  }
+  EXPECT_GT(momenta, 0);
 }
 
 TEST(TrainerOptions, InvalidValuesNameTheKey) {
