@@ -9,7 +9,9 @@ n_keypoints: 8
 resnet_depth: 18        # 18 or 34
 randla_widths: [16, 32, 64, 128]    # layer i outputs 2*d_out[i] channels; entries must be even
 point_features: 9
+point_rgb_scale: 0.00392156862745098  # 1/255: colours on the scale of xyz and normals (options.h)
 knn: 16
 head_width: 64
+head_xyz: true          # offset heads also read the point coordinates (beyond the references; options.h)
 psp_dropout: 0.3
 up_dropout: 0.15

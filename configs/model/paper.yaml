@@ -9,7 +9,9 @@ n_keypoints: 8          # SIFT-FPS keypoints per object (the centre is predicted
 resnet_depth: 34        # 18 or 34 (BasicBlock ResNet, layer3/4 stride 1, dilation 1)
 randla_widths: [32, 64, 128, 256]   # RandLA-Net d_out per layer; layer i outputs 2*d_out[i]
 point_features: 9       # xyz (m), rgb (0..255), normal
+point_rgb_scale: 1.0    # factor on the colour features before the point stem (1: the references)
 knn: 16                 # neighbours of the RandLA and pixel->point index tensors
 head_width: 128         # hidden channels of the segmentation / keypoint / centre heads
+head_xyz: false         # true: the offset heads also read the point coordinates (not in the references)
 psp_dropout: 0.3        # Dropout2d after the PSP module (training only)
 up_dropout: 0.15        # Dropout2d after the first two PSP up-sampling blocks (training only)

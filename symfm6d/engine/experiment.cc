@@ -3,6 +3,7 @@
 #include "symfm6d/core/check.h"
 #include "symfm6d/core/text.h"
 
+#include <fmt/format.h>
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
@@ -190,8 +191,10 @@ YAML::Node ModelNode(const models::ModelConfig& model) {
   node["resnet_depth"] = m.resnet_depth();
   node["randla_widths"] = m.randla_widths();
   node["point_features"] = m.point_features();
+  node["point_rgb_scale"] = m.point_rgb_scale();
   node["knn"] = m.knn();
   node["head_width"] = m.head_width();
+  node["head_xyz"] = m.head_xyz();
   node["psp_dropout"] = m.psp_dropout();
   node["up_dropout"] = m.up_dropout();
   return node;
@@ -236,7 +239,11 @@ std::string ArchitectureString(const models::ModelConfig& model) {
          " n_keypoints=" + std::to_string(m.n_keypoints()) +
          " resnet_depth=" + std::to_string(m.resnet_depth()) + " randla_widths=" + widths +
          " point_features=" + std::to_string(m.point_features()) +
-         " knn=" + std::to_string(m.knn()) + " head_width=" + std::to_string(m.head_width());
+         " knn=" + std::to_string(m.knn()) + " head_width=" + std::to_string(m.head_width()) +
+         (m.head_xyz() ? " head_xyz=true" : "") +
+         // Not a parameter shape, but weights trained with one scale are wrong with another.
+         (m.point_rgb_scale() != 1.0 ? " point_rgb_scale=" + fmt::format("{}", m.point_rgb_scale())
+                                     : std::string());
 }
 
 std::vector<std::string> ExperimentConfigKeys() {

@@ -6,6 +6,7 @@
 #include <c10/core/CPUAllocator.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdlib>
 #include <functional>
 #include <mutex>
@@ -197,6 +198,10 @@ void ValidateModelOptions(const ModelOptions& o) {
   SYMFM6D_CHECK(o.point_features() >= 1, "ModelOptions: point_features must be >= 1, got ",
                 o.point_features());
   SYMFM6D_CHECK(o.knn() >= 1, "ModelOptions: knn must be >= 1, got ", o.knn());
+  SYMFM6D_CHECK(o.point_rgb_scale() > 0 && std::isfinite(o.point_rgb_scale()),
+                "ModelOptions: point_rgb_scale must be > 0, got ", o.point_rgb_scale());
+  SYMFM6D_CHECK(o.point_features() >= 6 || o.point_rgb_scale() == 1.0,
+                "ModelOptions: point_rgb_scale needs colour channels 3..5 (point_features >= 6)");
   SYMFM6D_CHECK(o.head_width() >= 1, "ModelOptions: head_width must be >= 1, got ", o.head_width());
   SYMFM6D_CHECK(o.psp_dropout() >= 0.0 && o.psp_dropout() < 1.0,
                 "ModelOptions: psp_dropout must be in [0, 1), got ", o.psp_dropout());
@@ -281,10 +286,12 @@ PoseNetImpl::PoseNetImpl(const ModelOptions& options) : options_(options) {
   RegisterList(*this, "up_fuse_p2r_fuse_layers", up_p2r_fuse_);
 
   // Heads on [CNN 64, point 2·d[0]].
+  // Heads on [CNN 64, point 2·d[0]] (+ xyz for the offset heads with head_xyz).
   const int64_t feat = 64 + 2 * d[0], hw = options_.head_width();
+  const int64_t offset_feat = feat + (options_.head_xyz() ? 3 : 0);
   seg_head_ = register_module("rgbd_seg_layer", Head(feat, hw, options_.n_classes()));
-  ctr_head_ = register_module("ctr_ofst_layer", Head(feat, hw, 3));
-  kp_head_ = register_module("kp_ofst_layer", Head(feat, hw, 3 * options_.n_keypoints()));
+  ctr_head_ = register_module("ctr_ofst_layer", Head(offset_feat, hw, 3));
+  kp_head_ = register_module("kp_ofst_layer", Head(offset_feat, hw, 3 * options_.n_keypoints()));
 }
 
 ModelOutput PoseNetImpl::forward(const ModelInput& input) {
@@ -341,7 +348,12 @@ ModelOutput PoseNetImpl::forward(const ModelInput& input) {
   // Stems.
   torch::Tensor rgb_emb =
       cnn_pre_->forward(rgb.reshape({b * v, 3, height, width}).contiguous(cnn_memory_format_));
-  torch::Tensor p_emb = rndla_pre_->forward(input.cld_rgb_nrm).unsqueeze(3);  // [B, 8, N, 1]
+  torch::Tensor point_features = input.cld_rgb_nrm;
+  if (options_.point_rgb_scale() != 1.0) {
+    point_features = point_features.clone();
+    point_features.slice(1, 3, 6).mul_(options_.point_rgb_scale());
+  }
+  torch::Tensor p_emb = rndla_pre_->forward(point_features).unsqueeze(3);  // [B, 8, N, 1]
 
   // Encoder with fusion. Both directions read the other stream's pre-fusion features.
   std::vector<torch::Tensor> skips;  // raw layer-0 block output, then fused layer outputs
@@ -387,12 +399,17 @@ ModelOutput PoseNetImpl::forward(const ModelInput& input) {
 
   ModelOutput out;
   out.seg_logits = seg_head_->forward(features);
-  out.kp_offsets = kp_head_->forward(features)
+  const torch::Tensor offset_features =
+      options_.head_xyz()
+          ? torch::cat({features, 10.0 * input.cld_xyz[0].permute({0, 2, 1}).to(features.dtype())},
+                       1)
+          : features;
+  out.kp_offsets = kp_head_->forward(offset_features)
                        .view({b, options_.n_keypoints(), 3, n})
                        .permute({0, 1, 3, 2})
                        .contiguous();
   out.ctr_offsets =
-      ctr_head_->forward(features).view({b, 1, 3, n}).permute({0, 1, 3, 2}).contiguous();
+      ctr_head_->forward(offset_features).view({b, 1, 3, n}).permute({0, 1, 3, 2}).contiguous();
   return out;
 }
 

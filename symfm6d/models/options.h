@@ -54,10 +54,20 @@ struct ModelOptions {
   TORCH_ARG(std::vector<int64_t>, randla_widths) = std::vector<int64_t>{32, 64, 128, 256};
   /// Input features per point (xyz, rgb, normal = 9).
   TORCH_ARG(int64_t, point_features) = 9;
+  /// Factor on the point features' colour channels (3..5, raw 0..255) before the point stem.
+  /// 1 (the references): the stem's first linear layer mixes colours of spread ~50 with
+  /// coordinates and normals of spread ~0.1, and its batch norm leaves the geometry a
+  /// negligible share until the colour weights have shrunk; 1/255 puts all features on a scale.
+  TORCH_ARG(double, point_rgb_scale) = 1.0;
   /// Neighbours per point in the RandLA and pixel→point index tensors (checked on the inputs).
   TORCH_ARG(int64_t, knn) = 16;
   /// Channels of the three hidden layers of each head.
   TORCH_ARG(int64_t, head_width) = 128;
+  /// Beyond the references: the keypoint and centre heads also read every point's own
+  /// coordinates (cld_xyz0, view-0 camera frame, in decimetres), so that an offset
+  /// point − keypoint is the point passed through minus a per-object constant instead of a
+  /// coordinate the fused features must first encode. Adds 3 input channels to those two heads.
+  TORCH_ARG(bool, head_xyz) = false;
   /// Dropout2d after the PSP module (training only).
   TORCH_ARG(double, psp_dropout) = 0.3;
   /// Dropout2d after the first two PSP up-sampling blocks (training only).

@@ -126,6 +126,7 @@ TEST(ModelOptions, InvalidOptionsThrowNamingTheOption) {
   ExpectErrorNaming(TinyOptions().randla_widths({8, 9, 16, 16}), "randla_widths");
   ExpectErrorNaming(TinyOptions().point_features(0), "point_features");
   ExpectErrorNaming(TinyOptions().knn(0), "knn");
+  ExpectErrorNaming(TinyOptions().point_rgb_scale(0.0), "point_rgb_scale");
   ExpectErrorNaming(TinyOptions().head_width(0), "head_width");
   ExpectErrorNaming(TinyOptions().psp_dropout(1.0), "psp_dropout");
   ExpectErrorNaming(TinyOptions().up_dropout(-0.1), "up_dropout");
@@ -285,6 +286,57 @@ TEST(PoseNet, SingleViewLayoutEqualsMultiViewLayoutWithOneView) {
   const ModelOutput a = net->forward(multi), b = net->forward(single);
   EXPECT_TRUE(torch::equal(a.seg_logits, b.seg_logits));
   EXPECT_TRUE(torch::equal(a.kp_offsets, b.kp_offsets));
+}
+
+// point_rgb_scale multiplies the colour channels (3..5) of the point features and nothing else.
+TEST(PoseNet, PointRgbScaleScalesTheColourFeaturesOnly) {
+  torch::manual_seed(0);
+  PoseNet scaled = CreateModel("symfm6d", TinyOptions().point_rgb_scale(1.0 / 255));
+  torch::manual_seed(0);
+  PoseNet plain = CreateModel("symfm6d", TinyOptions());
+  scaled->eval();
+  plain->eval();
+  torch::NoGradGuard no_grad;
+  const ModelInput input = RandomModelInput(1, 2, 32, 32, 256);
+  const torch::Tensor features = input.cld_rgb_nrm.clone();
+  ModelInput prescaled = input;
+  prescaled.cld_rgb_nrm = input.cld_rgb_nrm.clone();
+  prescaled.cld_rgb_nrm.slice(1, 3, 6).div_(255.0);
+  const ModelOutput a = scaled->forward(input), b = plain->forward(prescaled);
+  EXPECT_TRUE(torch::equal(input.cld_rgb_nrm, features));  // The input is not scaled in place.
+  EXPECT_TRUE(torch::allclose(a.kp_offsets, b.kp_offsets, 1e-5, 1e-6));
+  EXPECT_TRUE(torch::allclose(a.seg_logits, b.seg_logits, 1e-5, 1e-6));
+  EXPECT_FALSE(torch::allclose(plain->forward(input).kp_offsets, b.kp_offsets, 1e-3, 1e-4));
+}
+
+// head_xyz: the offset heads read the points' coordinates (3 more input channels); the
+// segmentation head does not.
+TEST(PoseNet, HeadXyzFeedsTheCoordinatesToTheOffsetHeadsOnly) {
+  torch::manual_seed(0);
+  PoseNet net = CreateModel("symfm6d", TinyOptions().head_xyz(true));
+  PoseNet plain = CreateModel("symfm6d", TinyOptions());
+  EXPECT_EQ(net->named_parameters()["kp_ofst_layer.0.conv.weight"].size(1),
+            plain->named_parameters()["kp_ofst_layer.0.conv.weight"].size(1) + 3);
+  EXPECT_EQ(net->named_parameters()["rgbd_seg_layer.0.conv.weight"].sizes(),
+            plain->named_parameters()["rgbd_seg_layer.0.conv.weight"].sizes());
+  net->eval();
+  torch::NoGradGuard no_grad;
+  const ModelInput input = RandomModelInput(1, 2, 32, 32, 256);
+  ModelInput moved = input;
+  moved.cld_xyz[0] = input.cld_xyz[0] + 0.05;
+  // With the coordinate weights of the offset heads zeroed, the coordinates reach the offsets
+  // only through the point stream, as in the plain network: the heads' extra path is those 3
+  // input channels and nothing else.
+  const ModelOutput a = net->forward(input), b = net->forward(moved);
+  for (const char* head : {"kp_ofst_layer.0.conv.weight", "ctr_ofst_layer.0.conv.weight"}) {
+    torch::Tensor w = net->named_parameters()[head];
+    w.slice(1, w.size(1) - 3).zero_();
+  }
+  const ModelOutput c = net->forward(input), d = net->forward(moved);
+  EXPECT_FALSE(torch::allclose(a.kp_offsets, c.kp_offsets, 1e-4, 1e-5));
+  EXPECT_FALSE(
+      torch::allclose(b.ctr_offsets - a.ctr_offsets, d.ctr_offsets - c.ctr_offsets, 1e-4, 1e-5));
+  EXPECT_TRUE(torch::equal(a.seg_logits, c.seg_logits));
 }
 
 TEST(PoseNet, ViewsAreProcessedConsistently) {
