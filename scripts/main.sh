@@ -16,8 +16,8 @@ BIN="$BUILD_DIR/apps"
 # Nine built-in YCB-like objects, four of them symmetric (13 bowl, 16 wood block, 19 clamp,
 # 21 foam brick), the others not (cans and a box with labels, a banana, a mug with a handle).
 OBJECTS="${OBJECTS:-1,2,5,10,13,14,16,19,21}"
-SCENES_TRAIN="${SCENES_TRAIN:-150}"
-SCENES_VAL="${SCENES_VAL:-6}"
+SCENES_TRAIN="${SCENES_TRAIN:-250}"
+SCENES_VAL="${SCENES_VAL:-10}"
 SCENES_TEST="${SCENES_TEST:-20}"
 start=$SECONDS
 stamp() { echo "[main] $1 ($((SECONDS - start)) s)"; }

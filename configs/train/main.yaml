@@ -1,5 +1,5 @@
 # The main job (scripts/main.sh): the CPU configuration of the network trained on the small
-# generated benchmark of configs/generate/main.yaml, sized to train in about 15 minutes on a
+# generated benchmark of configs/generate/main.yaml, sized to train in about 25 minutes on a
 # 2-core machine. Keys and defaults: configs/train/default.yaml.
 model: ../model/cpu_small.yaml
 
@@ -13,11 +13,12 @@ data:
 train:
   epochs: 3
   batch_size: 1
-  lr: 0.001
-  schedule: cyclic            # FFB6D's triangular schedule
-  cyclic_max_lr: 0.003
-  cyclic_step_size: 150
+  lr: 0.001                   # the peak rate, after the warm-up
+  schedule: cosine            # ends at min_lr: the last checkpoint is taken at the lowest rate
+  warmup_steps: 50
+  min_lr: 0.00001
   clip_grad_norm: 10
+  precise_bn_samples: 50      # evaluation-mode batch-norm statistics of 50 training samples
 
 loss:
   symmetry_aware: true
