@@ -183,6 +183,7 @@ std::vector<EpochSummary> Train(models::PoseNet& model,
   std::shared_ptr<distributed::ProcessGroup> gradient_group;
   std::unique_ptr<distributed::GradientSync> sync;
   int64_t sync_bn_layers = 0;
+  models::StatsReducer bn_reducer;  // Synchronised batch norm over several processes.
   // However Train() ends, the model's batch norms are LibTorch's again afterwards.
   struct SyncBnOff {
     torch::nn::Module& module;
@@ -211,8 +212,8 @@ std::vector<EpochSummary> Train(models::PoseNet& model,
                                                        sync_options);
     if (options.sync_bn) {
       std::shared_ptr<distributed::ProcessGroup> bn_group = options.group;
-      sync_bn_layers = models::EnableSyncBatchNorm(
-          *model, [bn_group](torch::Tensor& t) { bn_group->AllReduce(t); });
+      bn_reducer = [bn_group](torch::Tensor& t) { bn_group->AllReduce(t); };
+      sync_bn_layers = models::EnableSyncBatchNorm(*model, bn_reducer);
     }
     SYMFM6D_LOG_INFO(
         "data-parallel training on {} processes ({}): {} gradient bucket(s) of {:.1f} MiB in "
@@ -421,8 +422,12 @@ std::vector<EpochSummary> Train(models::PoseNet& model,
       // Rank 0's statistics for every rank, so that the replicas stay identical.
       if (lead) {
         core::Timer bn_timer;
+        // Rank 0 alone runs these forward passes: no collective inside the batch norms, but
+        // the same arithmetic as one process with train.sync_bn (a reduction over itself).
+        if (bn_reducer) models::EnableSyncBatchNorm(*model, [](torch::Tensor&) {});
         const int64_t used =
             RecomputeBatchNormStatistics(model, source, epoch, options.precise_bn_samples);
+        if (bn_reducer) models::EnableSyncBatchNorm(*model, bn_reducer);
         SYMFM6D_LOG_INFO("precise BN: batch-norm statistics of {} training samples ({:.1f} s)",
                          used, bn_timer.ElapsedSeconds());
       }
