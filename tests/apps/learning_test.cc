@@ -2,7 +2,8 @@
 // generated 3-view scene of 80x64 pixels through the apps a user runs (symfm6d_generate,
 // symfm6d_train, symfm6d_eval) in about two minutes, and the poses it estimates on that scene are
 // accurate. A network whose keypoint offsets cannot learn fails here: the keypoint loss stays
-// near its early value and the poses are off (docs/training.md says how this was checked).
+// near its early value and the poses are off (checked with the keypoint head's output
+// detached: keypoint loss 7.07 -> 6.59, no object within 2 cm; docs/training.md).
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
