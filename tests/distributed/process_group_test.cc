@@ -150,9 +150,16 @@ TEST(GradientSync, AveragesGradientsOverRanksInSeveralBuckets) {
   }
   OnTwoRanks([&](int rank, ProcessGroup& group) {
     Net net;
-    // Different initial values on rank 1: rank 0's are broadcast, as the trainer does.
-    torch::manual_seed(rank == 0 ? 1 : 99);
-    for (auto& p : net.parameters()) p.data().normal_();
+    // Different initial values on rank 1: rank 0's are broadcast, as the trainer does. They are
+    // copied, not drawn: the two ranks are threads that share torch's global generator.
+    {
+      torch::NoGradGuard no_grad;
+      const auto source = reference.parameters();
+      const auto params = net.parameters();
+      for (size_t i = 0; i < params.size(); ++i) {
+        params[i].copy_(rank == 0 ? source[i] : -3 * source[i] + 1);
+      }
+    }
     group.BroadcastAll(net.parameters(), 0);
     std::shared_ptr<ProcessGroup> grads = group.NewGroup("gradients");
     GradientSyncOptions options;
