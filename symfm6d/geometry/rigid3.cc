@@ -6,6 +6,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <limits>
 
 namespace symfm6d::geometry {
 
@@ -24,6 +26,46 @@ Eigen::Matrix3d ProjectToRotation(const Eigen::Matrix3d& M) {
   const Eigen::Matrix3d V = svd.matrixV();
   if ((U * V.transpose()).determinant() < 0) U.col(2) *= -1;
   return U * V.transpose();
+}
+
+double RotationDeviation(const Eigen::Matrix3d& R) {
+  if (!R.allFinite()) return std::numeric_limits<double>::infinity();
+  const double ortho = (R.transpose() * R - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff();
+  return std::max(ortho, std::abs(R.determinant() - 1.0));
+}
+
+void RotationRepairs::Merge(const RotationRepairs& other) {
+  read += other.read;
+  projected += other.projected;
+  max_deviation = std::max(max_deviation, other.max_deviation);
+}
+
+std::string RotationRepairs::Summary() const {
+  if (projected == 0) return "";
+  char text[160];
+  std::snprintf(text, sizeof(text),
+                "%lld of %lld rotations were projected onto the nearest rotation (largest "
+                "deviation %.1e)",
+                static_cast<long long>(projected), static_cast<long long>(read), max_deviation);
+  return text;
+}
+
+Eigen::Matrix3d RotationFromFile(const Eigen::Matrix3d& R,
+                                 const std::string& what,
+                                 RotationRepairs* repairs) {
+  SYMFM6D_CHECK(R.allFinite(), what, ": rotation has a value that is not finite");
+  const double deviation = RotationDeviation(R);
+  const double det = R.determinant();
+  if (repairs != nullptr) ++repairs->read;
+  if (deviation <= kRotationTolerance) return R;
+  SYMFM6D_CHECK(det > 0 && deviation <= kStoredRotationTolerance, what,
+                ": not a rotation (max(|RᵀR - I|, |det - 1|) = ", deviation, ", det = ", det,
+                "); rounded rotations are projected up to ", kStoredRotationTolerance);
+  if (repairs != nullptr) {
+    ++repairs->projected;
+    repairs->max_deviation = std::max(repairs->max_deviation, deviation);
+  }
+  return ProjectToRotation(R);
 }
 
 Rigid3d::Rigid3d(const Eigen::Matrix3d& rotation,

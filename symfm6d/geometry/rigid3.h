@@ -10,6 +10,7 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
+#include <cstdint>
 #include <string>
 
 namespace symfm6d::geometry {
@@ -22,6 +23,34 @@ bool IsRotationMatrix(const Eigen::Matrix3d& R, double tolerance = kRotationTole
 
 /// The nearest rotation to `M` (SVD projection); throws when M is singular or not finite.
 Eigen::Matrix3d ProjectToRotation(const Eigen::Matrix3d& M);
+
+/// The largest deviation from a rotation that a rotation read from a file may have and still be
+/// projected onto the nearest rotation. Files store rotations with few digits: LM-O's
+/// scene_gt.json has rotations up to 9.6e-3 from orthonormal (det up to 1.0137).
+inline constexpr double kStoredRotationTolerance = 0.05;
+
+/// max(‖RᵀR − I‖∞, |det R − 1|); +inf when R is not finite.
+double RotationDeviation(const Eigen::Matrix3d& R);
+
+/// What a reader did with the rotations of one file: how many it read, how many it projected
+/// (deviation above kRotationTolerance) and the largest deviation among those.
+struct RotationRepairs {
+  int64_t read = 0;
+  int64_t projected = 0;
+  double max_deviation = 0;
+  void Merge(const RotationRepairs& other);
+  /// "939 of 1445 rotations were projected onto the nearest rotation (largest deviation
+  /// 9.6e-03)"; empty when none was projected.
+  std::string Summary() const;
+};
+
+/// A rotation as a file stores it. Within kRotationTolerance it is returned as it is; within
+/// kStoredRotationTolerance and with a positive determinant it is projected onto the nearest
+/// rotation (SVD) and counted in `repairs` (when given); otherwise (not finite, det <= 0, or
+/// farther) throws core::Error starting with `what` and giving the deviation and determinant.
+Eigen::Matrix3d RotationFromFile(const Eigen::Matrix3d& R,
+                                 const std::string& what,
+                                 RotationRepairs* repairs = nullptr);
 
 class Rigid3d {
  public:

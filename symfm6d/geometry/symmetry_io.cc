@@ -1,5 +1,6 @@
 // Readers for symmetry files: the reference's symmetries.txt and BOP's models_info.json.
 #include "symfm6d/core/check.h"
+#include "symfm6d/core/logging.h"
 #include "symfm6d/geometry/symmetry.h"
 
 #include <nlohmann/json.hpp>
@@ -74,10 +75,23 @@ std::map<std::string, ObjectSymmetry> ReadReferenceSymmetries(const std::string&
   while (std::getline(file, line)) {
     ++line_number;
     if (Trim(line).empty() || Trim(line)[0] == '#') continue;
-    const std::vector<std::string> cells = SplitCsv(line);
+    std::vector<std::string> cells = SplitCsv(line);
     const std::string where = path + ":" + std::to_string(line_number);
-    SYMFM6D_CHECK(cells.size() == header.size(), where, ": ", cells.size(), " columns, header has ",
+    SYMFM6D_CHECK(cells.size() <= header.size(), where, ": ", cells.size(), " columns, header has ",
                   header.size());
+    if (cells.size() < header.size()) {
+      // As pandas.read_csv, which the reference uses: missing trailing cells are NaN. The
+      // reference's own file has such a row (036_wood_block).
+      std::string missing;
+      for (size_t c = cells.size(); c < header.size(); ++c) {
+        missing += (missing.empty() ? "" : ", ") + header[c];
+      }
+      SYMFM6D_LOG_WARNING(
+          "{}: {} columns, header has {}; the missing trailing cells ({}) are read "
+          "as empty (nan)",
+          where, cells.size(), header.size(), missing);
+      cells.resize(header.size());
+    }
     const std::string name = cells[obj_col];
     SYMFM6D_CHECK(!name.empty(), where, ": empty object name");
     SYMFM6D_CHECK(out.count(name) == 0, where, ": object '", name, "' listed twice");
@@ -176,8 +190,8 @@ std::map<int, BopModelInfo> ParseBopModelsInfo(const std::string& json_text,
         }
         SYMFM6D_CHECK((m.row(3) - Eigen::RowVector4d(0, 0, 0, 1)).cwiseAbs().maxCoeff() < 1e-6,
                       sym_where, ": last row must be [0 0 0 1]");
-        info.symmetry.discrete.push_back(
-            Rigid3d(m.block<3, 3>(0, 0), m.block<3, 1>(0, 3) * 1e-3, sym_where));
+        info.symmetry.discrete.push_back(Rigid3d(RotationFromFile(m.block<3, 3>(0, 0), sym_where),
+                                                 m.block<3, 1>(0, 3) * 1e-3, sym_where));
       }
     }
     if (record.contains("symmetries_continuous")) {

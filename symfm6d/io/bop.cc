@@ -1,6 +1,7 @@
 #include "symfm6d/io/bop.h"
 
 #include "symfm6d/core/check.h"
+#include "symfm6d/core/logging.h"
 #include "symfm6d/geometry/depth.h"
 #include "symfm6d/io/image_io.h"
 
@@ -145,6 +146,7 @@ BopScene::BopScene(std::string scene_dir, int scene_id)
 
   const std::string camera_path = (fs::path(dir_) / "scene_camera.json").string();
   const json cameras = ParseJsonFile(camera_path);
+  geometry::RotationRepairs camera_repairs;
   for (const auto& [im_id, entry] : ImageEntries(cameras, camera_path)) {
     const Where where{camera_path, im_id};
     BopImage image;
@@ -163,14 +165,20 @@ BopScene::BopScene(std::string scene_dir, int scene_id)
                   ": missing (cam_R_w2c and cam_t_w2c come together)");
     if (has_r) {
       const geometry::Rigid3d cam_from_world(
-          RowMajor3x3(Numbers(*entry, "cam_R_w2c", 9, where)),
+          geometry::RotationFromFile(RowMajor3x3(Numbers(*entry, "cam_R_w2c", 9, where)),
+                                     where("cam_R_w2c"), &camera_repairs),
           Vector3(Numbers(*entry, "cam_t_w2c", 3, where)) / 1000.0, where("cam_R_w2c"));
       image.world_from_cam = cam_from_world.Inverse();
     }
     images_.emplace(im_id, std::move(image));
   }
 
+  if (camera_repairs.projected > 0) {
+    SYMFM6D_LOG_WARNING("{}: {}", camera_path, camera_repairs.Summary());
+  }
+
   const std::string gt_path = (fs::path(dir_) / "scene_gt.json").string();
+  geometry::RotationRepairs gt_repairs;
   if (fs::is_regular_file(gt_path, error)) {
     const json gts = ParseJsonFile(gt_path);
     for (const auto& [im_id, entry] : ImageEntries(gts, gt_path)) {
@@ -186,12 +194,17 @@ BopScene::BopScene(std::string scene_dir, int scene_id)
         gt.obj_id = Integer(Get(record, "obj_id", where), "obj_id", where);
         SYMFM6D_CHECK(gt.obj_id >= 0, where("obj_id"), ": negative object id ", gt.obj_id);
         gt.cam_from_obj = geometry::Rigid3d(
-            RowMajor3x3(Numbers(record, "cam_R_m2c", 9, where)),
+            geometry::RotationFromFile(RowMajor3x3(Numbers(record, "cam_R_m2c", 9, where)),
+                                       where("cam_R_m2c"), &gt_repairs),
             Vector3(Numbers(record, "cam_t_m2c", 3, where)) / 1000.0, where("cam_R_m2c"));
         image->second.gt.push_back(gt);
       }
     }
   }
+
+  if (gt_repairs.projected > 0) SYMFM6D_LOG_WARNING("{}: {}", gt_path, gt_repairs.Summary());
+  rotation_repairs_ = camera_repairs;
+  rotation_repairs_.Merge(gt_repairs);
 
   const std::string info_path = (fs::path(dir_) / "scene_gt_info.json").string();
   if (fs::is_regular_file(info_path, error)) {

@@ -59,11 +59,15 @@ struct BopFrame {
 class BopScene {
  public:
   /// Parses scene_camera.json (required), scene_gt.json and scene_gt_info.json (optional) in
-  /// `scene_dir`. Throws core::Error naming the file, the image id and the key on a missing key,
-  /// a wrong type or length, a non-orthonormal rotation, or gt / gt_info lists that disagree.
+  /// `scene_dir`. Rotations rounded in the file are projected onto the nearest rotation
+  /// (geometry::RotationFromFile), with a warning per file that counts them. Throws core::Error
+  /// naming the file, the image id, the gt index and the key on a missing key, a wrong type or
+  /// length, a matrix that cannot be a rotation, or gt / gt_info lists that disagree.
   BopScene(std::string scene_dir, int scene_id);
 
   int scene_id() const { return scene_id_; }
+  /// The rotations of scene_camera.json and scene_gt.json, and how many were projected.
+  const geometry::RotationRepairs& rotation_repairs() const { return rotation_repairs_; }
   const std::string& dir() const { return dir_; }
   /// Image ids in increasing order.
   std::vector<int> ImageIds() const;
@@ -96,6 +100,7 @@ class BopScene {
   std::string dir_;
   int scene_id_ = 0;
   std::map<int, BopImage> images_;
+  geometry::RotationRepairs rotation_repairs_;
 };
 
 /// DATASET/{split}/ of a BOP dataset, e.g. BopDataset("/data/ycbv", "test").

@@ -2,6 +2,7 @@
 
 #include "symfm6d/core/check.h"
 #include "symfm6d/core/file_io.h"
+#include "symfm6d/core/logging.h"
 
 #include <cerrno>
 #include <charconv>
@@ -96,7 +97,9 @@ std::vector<double> ParseNumbers(const std::string& field,
   return values;
 }
 
-BopResult ParseLine(const std::string& line, const Location& location) {
+BopResult ParseLine(const std::string& line,
+                    const Location& location,
+                    geometry::RotationRepairs* repairs) {
   const std::vector<std::string> fields = Split(line, ',');
   SYMFM6D_CHECK(fields.size() == 7, location, ": ", fields.size(),
                 " comma-separated fields, expected 7 (", kBopResultsHeader, ")");
@@ -110,13 +113,13 @@ BopResult ParseLine(const std::string& line, const Location& location) {
   result.time_s = ParseDouble(fields[6], "time", location);
   Eigen::Matrix3d R;
   R << r[0], r[1], r[2], r[3], r[4], r[5], r[6], r[7], r[8];
-  SYMFM6D_CHECK(geometry::IsRotationMatrix(R), location,
-                ": R is not a rotation matrix (beyond tolerance ", geometry::kRotationTolerance,
-                "): ", fields[4]);
   std::ostringstream what;
   what << location;
-  result.cam_from_obj = geometry::Rigid3d(geometry::ProjectToRotation(R),
-                                          Eigen::Vector3d(t[0], t[1], t[2]) / 1000.0, what.str());
+  // Exact rotations are projected as well, so that every pose holds an exact rotation.
+  const Eigen::Matrix3d rotation = geometry::ProjectToRotation(
+      geometry::RotationFromFile(R, what.str() + ": R '" + fields[4] + "'", repairs));
+  result.cam_from_obj =
+      geometry::Rigid3d(rotation, Eigen::Vector3d(t[0], t[1], t[2]) / 1000.0, what.str());
   return result;
 }
 
@@ -164,8 +167,11 @@ void WriteBopResultsCsv(const std::string& path, const std::vector<BopResult>& r
   core::WriteFileAtomic(path, text);
 }
 
-std::vector<BopResult> ParseBopResultsCsv(const std::string& text, const std::string& what) {
+std::vector<BopResult> ParseBopResultsCsv(const std::string& text,
+                                          const std::string& what,
+                                          geometry::RotationRepairs* repairs) {
   std::vector<BopResult> results;
+  geometry::RotationRepairs counted;
   const std::vector<std::string> lines = Split(text, '\n');
   bool header_seen = false;
   for (size_t i = 0; i < lines.size(); ++i) {
@@ -182,14 +188,17 @@ std::vector<BopResult> ParseBopResultsCsv(const std::string& text, const std::st
       header_seen = true;
       continue;
     }
-    results.push_back(ParseLine(line, location));
+    results.push_back(ParseLine(line, location, &counted));
   }
   SYMFM6D_CHECK(header_seen, "BOP results '", what, "' is empty: expected the header '",
                 kBopResultsHeader, "'");
+  if (counted.projected > 0) SYMFM6D_LOG_WARNING("{}: {}", what, counted.Summary());
+  if (repairs != nullptr) repairs->Merge(counted);
   return results;
 }
 
-std::vector<BopResult> ReadBopResultsCsv(const std::string& path) {
+std::vector<BopResult> ReadBopResultsCsv(const std::string& path,
+                                         geometry::RotationRepairs* repairs) {
   std::error_code error;
   SYMFM6D_CHECK(std::filesystem::is_regular_file(path, error), "BOP results file '", path,
                 "' does not exist");
@@ -198,7 +207,7 @@ std::vector<BopResult> ReadBopResultsCsv(const std::string& path) {
   std::ostringstream text;
   text << stream.rdbuf();
   SYMFM6D_CHECK(!stream.bad(), "BOP results file '", path, "': read error");
-  return ParseBopResultsCsv(text.str(), path);
+  return ParseBopResultsCsv(text.str(), path, repairs);
 }
 
 }  // namespace symfm6d::io

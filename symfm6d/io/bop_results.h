@@ -46,11 +46,15 @@ void WriteBopResultsCsv(const std::string& path, const std::vector<BopResult>& r
 /// whitespace allowed); empty lines are skipped, '\r' line ends allowed, fields may have spaces
 /// around them. Throws core::Error on: a missing header, a line without exactly 7 fields, ids that
 /// are not integers, values that are not numbers or not finite, R without 9 numbers or not a
-/// rotation, t without 3 numbers. R within geometry::kRotationTolerance of a rotation (rounding in
-/// the file) is projected onto the nearest rotation; farther is an error.
-std::vector<BopResult> ParseBopResultsCsv(const std::string& text, const std::string& what);
+/// rotation, t without 3 numbers. Every R is projected onto the nearest rotation; one rounded
+/// beyond geometry::kRotationTolerance (up to kStoredRotationTolerance, det > 0) is counted in
+/// `repairs` (when given) and in one warning for the file (geometry::RotationFromFile).
+std::vector<BopResult> ParseBopResultsCsv(const std::string& text,
+                                          const std::string& what,
+                                          geometry::RotationRepairs* repairs = nullptr);
 
 /// Reads and parses a results file; errors name `path`.
-std::vector<BopResult> ReadBopResultsCsv(const std::string& path);
+std::vector<BopResult> ReadBopResultsCsv(const std::string& path,
+                                         geometry::RotationRepairs* repairs = nullptr);
 
 }  // namespace symfm6d::io

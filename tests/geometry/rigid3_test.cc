@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
 
 #include "tests/testing/eigen_matchers.h"
 
@@ -84,6 +85,40 @@ TEST(ProjectToRotation, ReturnsNearestRotation) {
   EXPECT_TRUE(IsRotationMatrix(projected, 1e-12));
   EXPECT_LT((projected - R).norm(), 5e-3);
   EXPECT_THROW(ProjectToRotation(Eigen::Matrix3d::Zero()), core::Error);
+}
+
+TEST(RotationFromFile, KeepsExactProjectsRoundedRefusesTheRest) {
+  const Eigen::Matrix3d R = RandomPose(6).rotation();
+  RotationRepairs repairs;
+  EXPECT_EQ(RotationFromFile(R, "f", &repairs), R);  // Within 1e-4: as stored.
+  Eigen::Matrix3d rounded = R;
+  rounded(1, 1) += 9.6e-3;  // LM-O's largest.
+  const Eigen::Matrix3d projected = RotationFromFile(rounded, "f", &repairs);
+  EXPECT_TRUE(IsRotationMatrix(projected, 1e-12));
+  EXPECT_LT((projected - R).cwiseAbs().maxCoeff(), 1e-2);
+  EXPECT_EQ(repairs.read, 2);
+  EXPECT_EQ(repairs.projected, 1);
+  EXPECT_NEAR(repairs.max_deviation, RotationDeviation(rounded), 1e-15);
+  EXPECT_EQ(repairs.Summary().rfind("1 of 2 rotations were projected", 0), 0u) << repairs.Summary();
+  EXPECT_EQ(RotationRepairs{}.Summary(), "");
+
+  auto error_of = [](const Eigen::Matrix3d& M) -> std::string {
+    try {
+      RotationFromFile(M, "scene_gt.json image 4 gt 2");
+    } catch (const core::Error& e) {
+      return e.what();
+    }
+    return "";
+  };
+  Eigen::Matrix3d far = R;
+  far(0, 2) += 0.1;
+  EXPECT_NE(error_of(far).find("scene_gt.json image 4 gt 2: not a rotation"), std::string::npos)
+      << error_of(far);
+  EXPECT_NE(error_of(-R).find("det = -1"), std::string::npos) << error_of(-R);
+  Eigen::Matrix3d not_finite = R;
+  not_finite(2, 1) = std::nan("");
+  EXPECT_NE(error_of(not_finite).find("not finite"), std::string::npos);
+  EXPECT_EQ(RotationDeviation(not_finite), std::numeric_limits<double>::infinity());
 }
 
 }  // namespace

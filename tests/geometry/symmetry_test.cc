@@ -100,6 +100,25 @@ TEST(ReadReferenceSymmetries, ReadsTheYcbStyleFile) {
   }
 }
 
+// The reference's own file: the row of 036_wood_block has 24 cells for 25 columns. pandas, which
+// the reference reads it with, fills the missing trailing cell with NaN; so does the reader here.
+TEST(ReadReferenceSymmetries, ShortRowsAreFilledWithEmptyCells) {
+  const std::string nan9 = "nan,nan,nan,nan,nan,nan,nan,nan,nan";
+  const std::string path =
+      WriteFile("short_row.txt", std::string(kHeader) +
+                                     "036_wood_block,0,0,1,nan,nan,nan,nan,nan,nan,4,0,0," + nan9 +
+                                     ",0,0\n" + "040_large_marker,0,0,1\n");
+  const auto table = ReadReferenceSymmetries(path);
+  ASSERT_EQ(table.size(), 2u);
+  // Three quarter turns about z through the origin (ctr_z is missing: no centre).
+  EXPECT_EQ(table.at("036_wood_block").discrete.size(), 3u);
+  for (const Rigid3d& s : table.at("036_wood_block").discrete) {
+    EXPECT_THAT(s.translation(), EigenNear(Eigen::Vector3d::Zero(), 1e-12));
+  }
+  // Only the object and an axis without an order: no symmetry.
+  EXPECT_TRUE(table.at("040_large_marker").empty());
+}
+
 TEST(ReadReferenceSymmetries, MalformedFilesNameFileLineAndProblem) {
   const std::string nan9 = "nan,nan,nan,nan,nan,nan,nan,nan,nan";
   auto expect_error = [](const std::string& path, const std::string& fragment) {
@@ -110,7 +129,11 @@ TEST(ReadReferenceSymmetries, MalformedFilesNameFileLineAndProblem) {
       EXPECT_NE(std::string(e.what()).find(fragment), std::string::npos) << e.what();
     }
   };
-  expect_error(WriteFile("s1.txt", std::string(kHeader) + "bowl,1,2\n"), "s1.txt:2: 3 columns");
+  expect_error(WriteFile("s1.txt", std::string(kHeader) +
+                                       "bowl,nan,nan,nan,nan,nan,nan,nan,nan,"
+                                       "nan,0,0,0," +
+                                       nan9 + ",0,0,0,7\n"),
+               "s1.txt:2: 26 columns, header has 25");
   expect_error(
       WriteFile("s2.txt", std::string(kHeader) + "bowl,0,0,x1,nan,nan,nan,nan,nan,nan,INF,0,0," +
                               nan9 + ",0,0,0\n"),
@@ -159,7 +182,7 @@ TEST(ParseBopModelsInfo, BadRecordsAreErrorsNamingTheObject) {
                "must be 16 numbers");
   expect_error(
       R"({"5": {"diameter": 1, "symmetries_discrete": [[2,0,0,0, 0,1,0,0, 0,0,1,0, 0,0,0,1]]}})",
-      "not orthonormal");
+      "symmetries_discrete[0]: not a rotation");
   expect_error(
       R"({"6": {"diameter": 1, "symmetries_continuous": [{"axis": [0,0,0], "offset": [0,0,0]}]}})",
       "axis is zero");

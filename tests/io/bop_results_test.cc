@@ -139,8 +139,8 @@ TEST(BopResultsTest, MalformedLinesNameTheFileAndLine) {
       {"1,2,3,0.5,1 0 0 0 1 0 0 0,1 2 3,0.1", "R has 8 numbers, expected 9"},
       {"1,2,3,0.5,1 0 0 0 1 0 0 0 1 0,1 2 3,0.1", "R has 10 numbers, expected 9"},
       {"1,2,3,0.5,1 0 0 0 1 0 0 0 q,1 2 3,0.1", "R 'q' is not a number"},
-      {"1,2,3,0.5,1 0 0 0 1 0 0 0 1.01,1 2 3,0.1", "R is not a rotation matrix"},
-      {"1,2,3,0.5,1 0 0 0 1 0 0 0 -1,1 2 3,0.1", "R is not a rotation matrix"},
+      {"1,2,3,0.5,1 0 0 0 1 0 0 0 1.1,1 2 3,0.1", "not a rotation"},
+      {"1,2,3,0.5,1 0 0 0 1 0 0 0 -1,1 2 3,0.1", "det = -1"},
       {"1,2,3,0.5,1 0 0 0 1 0 0 0 1,1 2,0.1", "t has 2 numbers, expected 3"},
       {"1,2,3,0.5,1 0 0 0 1 0 0 0 1,1 2 3 4,0.1", "t has 4 numbers, expected 3"},
       {"1,2,3,0.5,1 0 0 0 1 0 0 0 1,1 nan 3,0.1", "t 'nan' is not finite"},
@@ -157,17 +157,46 @@ TEST(BopResultsTest, MalformedLinesNameTheFileAndLine) {
   }
 }
 
-TEST(BopResultsTest, SmallRotationRoundingIsAcceptedLargeIsNot) {
+// Rotations stored with six decimals (as BOP files hold them) and perturbed by 1e-3 and 1e-2 are
+// projected onto the nearest rotation and counted; 0.1 away, or a reflection, is refused.
+TEST(BopResultsTest, RoundedRotationsAreProjectedAndCountedFarOnesRefused) {
+  const Eigen::Matrix3d exact =
+      Eigen::AngleAxisd(0.7, Eigen::Vector3d(1, 2, 3).normalized()).toRotationMatrix();
+  auto line = [&](const Eigen::Matrix3d& R) {
+    char text[400];
+    std::snprintf(text, sizeof(text),
+                  "1,2,3,0.5,%.6f %.6f %.6f %.6f %.6f %.6f %.6f %.6f %.6f,1 2 3,0.1\n", R(0, 0),
+                  R(0, 1), R(0, 2), R(1, 0), R(1, 1), R(1, 2), R(2, 0), R(2, 1), R(2, 2));
+    return std::string(text);
+  };
+  Eigen::Matrix3d small = exact, large = exact;
+  small(0, 1) += 1e-3;
+  large(1, 2) += 1e-2;
+  geometry::RotationRepairs repairs;
   const std::vector<BopResult> results = ParseBopResultsCsv(
-      std::string(kHeader) + "1,2,3,0.5,1.00002 0 0 0 0.99999 0 0 0 1,1 2 3,0.1\n", "ok.csv");
-  ASSERT_EQ(results.size(), 1u);
-  EXPECT_NEAR(results[0].cam_from_obj.rotation()(0, 0), 1.0, 1e-12);
+      std::string(kHeader) + line(exact) + line(small) + line(large), "rounded.csv", &repairs);
+  ASSERT_EQ(results.size(), 3u);
+  EXPECT_EQ(repairs.read, 3);
+  EXPECT_EQ(repairs.projected, 2);  // The six-decimal exact rotation is within 1e-4.
+  EXPECT_GT(repairs.max_deviation, 5e-3);
+  EXPECT_LT(repairs.max_deviation, 2e-2);
+  EXPECT_NE(repairs.Summary().find("2 of 3 rotations were projected"), std::string::npos);
+  for (const BopResult& r : results) {
+    const Eigen::Matrix3d& R = r.cam_from_obj.rotation();
+    EXPECT_LT((R.transpose() * R - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff(), 1e-12);
+    EXPECT_NEAR(R.determinant(), 1.0, 1e-12);
+    EXPECT_LT((R - exact).cwiseAbs().maxCoeff(), 1e-2);  // Near the rotation that was meant.
+  }
+  Eigen::Matrix3d far = exact, reflection = exact;
+  far(2, 0) += 0.1;
+  reflection.col(0) *= -1;
+  ExpectErrorWith([&] { ParseBopResultsCsv(std::string(kHeader) + line(far), "far.csv"); },
+                  {"far.csv", "line 2", "not a rotation"});
   ExpectErrorWith(
-      [] {
-        ParseBopResultsCsv(std::string(kHeader) + "1,2,3,0.5,1.001 0 0 0 1 0 0 0 1,1 2 3,0.1\n",
-                           "far.csv");
+      [&] {
+        ParseBopResultsCsv(std::string(kHeader) + kGoodLine + line(reflection), "mirror.csv");
       },
-      {"far.csv", "line 2", "R is not a rotation matrix"});
+      {"mirror.csv", "line 3", "not a rotation", "det = -"});
 }
 
 TEST(BopResultsTest, MissingHeaderNamesTheExpectedHeader) {

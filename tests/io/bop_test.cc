@@ -5,6 +5,7 @@
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
 
+#include <cmath>
 #include <filesystem>
 
 #include "tests/io/io_test_util.h"
@@ -257,6 +258,48 @@ TEST(BopScene, MalformedJsonNamesFileImageAndKey) {
   ExpectErrorWith([&] { BopScene(dir, 0); }, {"scene_gt.json", "not valid JSON"});
   std::filesystem::remove(dir + "/scene_camera.json");
   ExpectErrorWith([&] { BopScene(dir, 0); }, {"scene_camera.json", "does not exist"});
+}
+
+// As LM-O's scene_gt.json: rotations stored with six decimals and up to 1e-2 from orthonormal.
+// They are projected onto the nearest rotation and counted; what cannot be a rotation (0.1 away,
+// a reflection) is refused naming the file, the image and the gt index.
+TEST(BopScene, RoundedRotationsAreProjectedAndCounted) {
+  auto rounded = [](Eigen::Matrix3d R, int row, int col, double perturbation) {
+    R(row, col) += perturbation;
+    std::vector<double> v = RowMajor(R);
+    for (double& x : v) x = std::round(x * 1e6) / 1e6;
+    return v;
+  };
+  SceneJson s = ExampleJson();
+  s.gt["0"][0]["cam_R_m2c"] = rounded(CamFromObj(0).rotation(), 0, 1, 1e-3);
+  s.gt["1"][1]["cam_R_m2c"] = rounded(CamFromObj(1).rotation(), 2, 2, 1e-2);
+  s.camera["2"]["cam_R_w2c"] = rounded(CamFromWorld(2).rotation(), 1, 0, 1e-3);
+  const std::string dir = TestDir() + "/rounded";
+  WriteScene(dir, s, /*images=*/false);
+  const BopScene scene(dir, 0);
+  EXPECT_EQ(scene.rotation_repairs().read, 3 + 8);  // 3 camera poses, 8 annotations.
+  EXPECT_EQ(scene.rotation_repairs().projected, 3);
+  EXPECT_GT(scene.rotation_repairs().max_deviation, 5e-3);
+  for (int im : {0, 1}) {
+    for (const BopGt& gt : scene.image(im).gt) {
+      const Eigen::Matrix3d& R = gt.cam_from_obj.rotation();
+      EXPECT_LT((R.transpose() * R - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff(), 1e-12);
+      EXPECT_NEAR(R.determinant(), 1.0, 1e-12);
+    }
+  }
+  EXPECT_LT((scene.image(1).gt[1].cam_from_obj.rotation() - CamFromObj(1).rotation())
+                .cwiseAbs()
+                .maxCoeff(),
+            1e-2);
+
+  s = ExampleJson();
+  s.gt["1"][1]["cam_R_m2c"] = rounded(CamFromObj(1).rotation(), 0, 0, 0.1);
+  ExpectSceneError(s, {"scene_gt.json", "image 1", "gt 1", "'cam_R_m2c'", "not a rotation"});
+  s = ExampleJson();
+  Eigen::Matrix3d reflection = CamFromObj(0).rotation();
+  reflection.row(2) *= -1;
+  s.gt["2"][0]["cam_R_m2c"] = RowMajor(reflection);
+  ExpectSceneError(s, {"scene_gt.json", "image 2", "gt 0", "'cam_R_m2c'", "det = -1"});
 }
 
 TEST(BopScene, BadImagesNameTheFile) {
