@@ -3,6 +3,7 @@
 //   symfm6d_eval --config CONFIG.yaml --checkpoint RUN/best.pt --out DIR [--split test]
 //       [--set section.key=value ...]
 //   symfm6d_eval --results FILE.csv --dataset DIR [--split test] --out DIR [--min-visib 0.1]
+//       [--matching auto|bop|ycbv|optimistic-lowest-error]
 //
 // Writes DIR/metrics.md, metrics.csv, metrics.json (per class, pooled "All", mean over classes:
 // ADD-S AUC, ADD(-S) AUC, ADD-S < 2 cm, ADD(-S) < 2 cm; timings), DIR/auc.png (accuracy-threshold
@@ -17,6 +18,7 @@
 #include "symfm6d/engine/evaluator.h"
 #include "symfm6d/engine/experiment.h"
 #include "symfm6d/engine/visualize.h"
+#include "symfm6d/eval/matching.h"
 #include "symfm6d/eval/pose_error.h"
 #include "symfm6d/eval/report.h"
 #include "symfm6d/io/bop.h"
@@ -47,6 +49,7 @@ struct EvalFlags {
   std::string split;
   std::string results;
   std::string dataset;
+  std::string matching = "auto";
   double min_visib = 0.1;
   bool no_progress = false;
 };
@@ -62,14 +65,19 @@ void WriteReport(const std::string& out,
                  const std::vector<eval::InstanceErrors>& instances,
                  const data::ObjectModels& models,
                  const engine::EvalConfig& config,
-                 const nlohmann::json& extra) {
+                 eval::Matching matching,
+                 nlohmann::json extra) {
   SYMFM6D_CHECK(!instances.empty(), "no ground-truth object was scored; nothing to report");
   const std::vector<int> symmetric = engine::SymmetricClassIds(models);
   const eval::MetricSummary summary = eval::SummarizeMetrics(
       instances, symmetric, config.max_threshold_m, config.accuracy_threshold_m);
   const std::map<int, std::string> names = ClassNames(models);
-  const std::string table = eval::MetricsMarkdown(summary, names, symmetric);
+  const std::string table =
+      eval::MetricsMarkdown(summary, names, symmetric) +
+      "\nMatching of estimates to ground truth: " + eval::MatchingName(matching) + ", " +
+      eval::MatchingDescription(matching) + ".\n";
   WriteFileAtomic(out + "/metrics.md", table);
+  extra["matching"] = eval::MatchingName(matching);
   WriteFileAtomic(out + "/metrics.csv", eval::MetricsCsv(summary, names, symmetric));
   nlohmann::json json = eval::MetricsJson(summary, names, symmetric);
   json["run"] = extra;
@@ -184,6 +192,7 @@ void RunModelEval(const CommonFlags& common, const EvalFlags& flags) {
   };
   engine::EvaluateOptions options;
   options.config = config.eval;
+  options.matching = config.Matching();
   options.loss = config.train.loss;
   options.device = device;
   options.workers = config.data.workers;
@@ -205,7 +214,7 @@ void RunModelEval(const CommonFlags& common, const EvalFlags& flags) {
                                 {"per_object_pose_s", r.mean_pose_s_per_object},
                                 {"device", common.device},
                                 {"threads", torch::get_num_threads()}};
-  WriteReport(flags.out, r.instances, models, config.eval, extra);
+  WriteReport(flags.out, r.instances, models, config.eval, options.matching, extra);
   std::printf(
       "%zu groups, %zu objects scored, %lld skipped; per group: forward %.3f s, pose "
       "stage %.1f ms (%.2f ms per object)\n",
@@ -213,17 +222,23 @@ void RunModelEval(const CommonFlags& common, const EvalFlags& flags) {
       1000 * r.mean_pose_s, 1000 * r.mean_pose_s_per_object);
 }
 
-// Scores a BOP results file: every annotated object of every image with visib_fract >= the
-// threshold is matched to the result of its class (lowest ADD-S, each result used once).
+// Scores a BOP results file: the annotated objects of every image with visib_fract >= the
+// threshold are matched to the results by --matching (eval::MatchImage).
 void RunResultsEval(const EvalFlags& flags) {
   SYMFM6D_CHECK(!flags.dataset.empty(), "--results needs --dataset");
+  const eval::Matching matching = flags.matching == "auto"
+                                      ? eval::Matching::kBop
+                                      : eval::ParseMatching(flags.matching, "--matching");
   const std::string split = flags.split.empty() ? "test" : flags.split;
   const std::vector<io::BopResult> results = io::ReadBopResultsCsv(flags.results);
   data::ObjectModelOptions model_options;
   const data::ObjectModels models = data::LoadBopObjectModels(flags.dataset, model_options);
   std::map<int, std::unique_ptr<eval::AddSEvaluator>> adds;
-  for (const auto& [id, m] : models)
+  std::map<int, const eval::AddSEvaluator*> evaluators;
+  for (const auto& [id, m] : models) {
     adds[id] = std::make_unique<eval::AddSEvaluator>(m.model_points);
+    evaluators[id] = adds[id].get();
+  }
   std::map<std::pair<int, int>, std::vector<const io::BopResult*>> by_image;
   for (const io::BopResult& r : results) by_image[{r.scene_id, r.im_id}].push_back(&r);
 
@@ -240,17 +255,21 @@ void RunResultsEval(const EvalFlags& flags) {
       scored_images.insert({scene_id, im_id});
       ++images;
       std::vector<eval::PoseCandidate> candidates;
-      for (const io::BopResult* r : it->second) candidates.push_back({r->obj_id, r->cam_from_obj});
-      std::vector<bool> used(candidates.size(), false);
+      for (const io::BopResult* r : it->second)
+        candidates.push_back({r->obj_id, r->cam_from_obj, r->score});
+      std::vector<eval::GroundTruthInstance> gts;
       for (size_t g = 0; g < image.gt.size(); ++g) {
         const io::BopGt& gt = image.gt[g];
         SYMFM6D_CHECK(models.count(gt.obj_id) > 0, scene.dir(), "/scene_gt.json: image ", im_id,
                       " has obj_id ", gt.obj_id, " without a model in ", flags.dataset, "/models");
         if (!image.gt_info.empty() && image.gt_info[g].visib_fract < flags.min_visib) continue;
-        const eval::InstanceMatch match =
-            eval::MatchByAddS(*adds.at(gt.obj_id), gt.obj_id, gt.cam_from_obj, candidates, &used);
-        if (match.index >= 0) ++matched;
-        instances.push_back({gt.obj_id, match.add, match.adds});
+        gts.push_back({gt.obj_id, gt.cam_from_obj});
+      }
+      const std::vector<eval::InstanceMatch> matches =
+          eval::MatchImage(gts, candidates, evaluators, matching);
+      for (size_t g = 0; g < gts.size(); ++g) {
+        if (matches[g].index >= 0) ++matched;
+        instances.push_back({gts[g].class_id, matches[g].add, matches[g].adds});
       }
     }
   }
@@ -266,7 +285,7 @@ void RunResultsEval(const EvalFlags& flags) {
   const nlohmann::json extra = {{"results", flags.results}, {"dataset", flags.dataset},
                                 {"split", split},           {"images", images},
                                 {"matched", matched},       {"min_visib_fract", flags.min_visib}};
-  WriteReport(flags.out, instances, models, engine::EvalConfig{}, extra);
+  WriteReport(flags.out, instances, models, engine::EvalConfig{}, matching, extra);
 }
 
 }  // namespace
@@ -288,6 +307,10 @@ int main(int argc, char** argv) {
                  "BOP dataset (with --results; overrides data.dataset)");
   app.add_option("--min-visib", flags.min_visib,
                  "--results: score objects with at least this visible fraction")
+      ->capture_default_str();
+  app.add_option("--matching", flags.matching,
+                 "--results: estimates to ground truth: bop (bop_toolkit), ycbv (the "
+                 "best-scoring per class), optimistic-lowest-error; auto: bop")
       ->capture_default_str();
   app.add_flag("--no-progress", flags.no_progress, "no progress bars");
   return RunApp(&app, argc, argv, [&] {

@@ -193,6 +193,7 @@ void RunTrain(const CommonFlags& common, const TrainFlags& flags, int argc, char
     validate = [&](models::PoseNet& net) {
       engine::EvaluateOptions eval_options;
       eval_options.config = config.eval;
+      eval_options.matching = config.Matching();
       eval_options.loss = config.train.loss;
       eval_options.device = device;
       eval_options.workers = config.data.workers;

@@ -85,3 +85,7 @@ eval:
   accuracy_threshold_m: 0.02  # the "< 2 cm" accuracy
   max_samples: -1             # validation: at most this many samples (-1: all)
   overlays: 4                 # symfm6d_eval: overlay pictures of the first N groups
+  matching: auto              # estimates to ground truth: bop (bop_toolkit: the n best-scoring per
+                              # object), ycbv (the best-scoring per class), optimistic-lowest-error
+                              # (the lowest error whatever the score), auto (ycbv for data.format
+                              # ycbv, else bop)

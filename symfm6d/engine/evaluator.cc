@@ -43,8 +43,11 @@ EvaluationResult Evaluate(models::PoseNet& model,
   model->eval();
   const std::map<int, ClassModel> classes = ClassModels(dataset->models());
   std::map<int, std::unique_ptr<eval::AddSEvaluator>> adds;
-  for (const auto& [id, m] : dataset->models())
+  std::map<int, const eval::AddSEvaluator*> evaluators;
+  for (const auto& [id, m] : dataset->models()) {
     adds[id] = std::make_unique<eval::AddSEvaluator>(m.model_points);
+    evaluators[id] = adds[id].get();
+  }
 
   int64_t n = dataset->size();
   if (options.config.max_samples >= 0) n = std::min<int64_t>(n, options.config.max_samples);
@@ -98,8 +101,8 @@ EvaluationResult Evaluate(models::PoseNet& model,
     }
     std::vector<eval::PoseCandidate> candidates;
     for (const PoseEstimate& estimate : sample.estimates)
-      candidates.push_back({estimate.class_id, estimate.cam0_from_obj});
-    std::vector<bool> used(candidates.size(), false);
+      candidates.push_back({estimate.class_id, estimate.cam0_from_obj, estimate.score});
+    std::vector<eval::GroundTruthInstance> gts;
     for (const preprocess::ObjectTarget& gt : loaded.objects) {
       const int64_t count = labelled.count(gt.class_id) ? labelled[gt.class_id] : 0;
       if (count < options.config.min_object_points || adds.count(gt.class_id) == 0) continue;
@@ -107,13 +110,18 @@ EvaluationResult Evaluate(models::PoseNet& model,
       object.class_id = gt.class_id;
       object.cam0_from_obj_gt = gt.cam0_from_obj;
       object.labelled_points = count;
-      const eval::InstanceMatch match = eval::MatchByAddS(*adds.at(gt.class_id), gt.class_id,
-                                                          gt.cam0_from_obj, candidates, &used);
-      if (match.index >= 0) object.estimate = sample.estimates[static_cast<size_t>(match.index)];
-      object.add = match.add;
-      object.adds = match.adds;
-      result.instances.push_back({object.class_id, object.add, object.adds});
       sample.objects.push_back(object);
+      gts.push_back({gt.class_id, gt.cam0_from_obj});
+    }
+    const std::vector<eval::InstanceMatch> matches =
+        eval::MatchImage(gts, candidates, evaluators, options.matching);
+    for (size_t g = 0; g < gts.size(); ++g) {
+      ObjectResult& object = sample.objects[g];
+      if (matches[g].index >= 0)
+        object.estimate = sample.estimates[static_cast<size_t>(matches[g].index)];
+      object.add = matches[g].add;
+      object.adds = matches[g].adds;
+      result.instances.push_back({object.class_id, object.add, object.adds});
     }
     loss_sum += sample.loss;
     result.mean_forward_s += sample.forward_s;

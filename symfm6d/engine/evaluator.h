@@ -7,6 +7,7 @@
 #include "symfm6d/engine/experiment.h"
 #include "symfm6d/engine/pose_estimation.h"
 #include "symfm6d/eval/auc.h"
+#include "symfm6d/eval/matching.h"
 #include "symfm6d/losses/losses.h"
 #include "symfm6d/models/network.h"
 
@@ -58,6 +59,7 @@ using SampleCallback =
 
 struct EvaluateOptions {
   EvalConfig config;
+  eval::Matching matching = eval::Matching::kBop;  ///< ExperimentConfig::Matching().
   losses::LossOptions loss;
   torch::Device device = torch::kCPU;
   int workers = 2;
@@ -67,8 +69,8 @@ struct EvaluateOptions {
 
 /// Evaluates `model` (switched to eval mode, no gradients) on every sample of `dataset` (epoch 0,
 /// in order; at most config.max_samples when >= 0). Ground-truth objects with at least
-/// config.min_object_points labelled points are scored; each is matched to the estimate of its
-/// class (multi-instance: the unused one of lowest ADD-S). Throws when no sample is usable.
+/// config.min_object_points labelled points are scored, matched to the estimates by
+/// `matching` (eval::MatchImage). Throws when no sample is usable.
 EvaluationResult Evaluate(models::PoseNet& model,
                           std::shared_ptr<const data::MultiViewDataset> dataset,
                           const EvaluateOptions& options,

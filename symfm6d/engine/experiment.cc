@@ -177,6 +177,7 @@ const std::vector<Key>& KeyTable() {
       SYMFM6D_KEY("eval.accuracy_threshold_m", double, eval.accuracy_threshold_m),
       SYMFM6D_KEY("eval.max_samples", int, eval.max_samples),
       SYMFM6D_KEY("eval.overlays", int, eval.overlays),
+      SYMFM6D_KEY("eval.matching", std::string, eval.matching),
   };
 #undef SYMFM6D_KEY
   return table;
@@ -326,6 +327,7 @@ void ExperimentConfig::Check() const {
                   "data.min_visib_fract must be in [0, 1]");
     SYMFM6D_CHECK(threads >= 0, "train.threads must be >= 0");
     SYMFM6D_CHECK(eval.min_object_points >= 1, "eval.min_object_points must be >= 1");
+    Matching();  // Throws on an unknown eval.matching.
     SYMFM6D_CHECK(eval.max_threshold_m > 0 && eval.accuracy_threshold_m > 0,
                   "eval thresholds must be > 0");
     SYMFM6D_CHECK(data.objects.num_keypoints == model.options.n_keypoints(), "data.num_keypoints (",
@@ -409,6 +411,15 @@ data::DatasetOptions ExperimentConfig::DatasetOptionsFor(const std::string& spli
   options.min_visib_fract = data.min_visib_fract;
   options.seed = seed;
   return options;
+}
+
+eval::Matching ExperimentConfig::Matching() const {
+  if (eval.matching == "auto") {
+    return io::ParseDatasetFormat(data.format, "data.format") == io::DatasetFormat::kYcbv
+               ? eval::Matching::kYcbVideo
+               : eval::Matching::kBop;
+  }
+  return eval::ParseMatching(eval.matching, "eval.matching");
 }
 
 std::string ExperimentConfig::ToYaml() const {

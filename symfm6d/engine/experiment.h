@@ -8,6 +8,7 @@
 #include "symfm6d/data/dataset.h"
 #include "symfm6d/engine/pose_estimation.h"
 #include "symfm6d/engine/trainer.h"
+#include "symfm6d/eval/matching.h"
 #include "symfm6d/models/config.h"
 
 #include <string>
@@ -45,6 +46,9 @@ struct EvalConfig {
   double accuracy_threshold_m = 0.02;  ///< "< 2 cm".
   int max_samples = -1;                ///< Validation during training: at most this many.
   int overlays = 4;                    ///< symfm6d_eval: overlay images of the first N samples.
+  /// How estimates are matched to ground truth (eval/matching.h): bop, ycbv,
+  /// optimistic-lowest-error, or auto (ycbv for data.format ycbv, bop otherwise).
+  std::string matching = "auto";
 };
 
 struct ExperimentConfig {
@@ -57,6 +61,8 @@ struct ExperimentConfig {
   EvalConfig eval;
   std::vector<std::string> source;  ///< Where the values came from (file, --set lines).
 
+  /// eval.matching resolved against data.format.
+  eval::Matching Matching() const;
   /// Everything resolved as YAML text (readable by ParseExperimentConfig); the model inline.
   std::string ToYaml() const;
   /// Data options of a split: training (random grouping, augmentation) or evaluation (fixed).

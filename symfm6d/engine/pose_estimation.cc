@@ -32,6 +32,11 @@ std::vector<PoseEstimate> EstimatePoses(const models::ModelOutput& output,
   const torch::Tensor labels_t =
       output.seg_logits[b].argmax(0).to(torch::kCPU, torch::kInt64).contiguous();
   const int64_t* labels = labels_t.data_ptr<int64_t>();
+  // The segmentation probability of each point's label.
+  const torch::Tensor label_prob_t =
+      std::get<0>(torch::softmax(output.seg_logits[b].to(torch::kCPU, torch::kFloat), 0).max(0));
+  const torch::Tensor label_prob_c = label_prob_t.contiguous();
+  const float* label_prob = label_prob_c.data_ptr<float>();
   const Eigen::Matrix3Xf cloud = tensor::TensorToPoints(points);
   const Eigen::Matrix3Xf centre_votes = cloud - tensor::TensorToPoints(output.ctr_offsets[b][0]);
   const int64_t k = output.kp_offsets.size(1);
@@ -103,18 +108,25 @@ std::vector<PoseEstimate> EstimatePoses(const models::ModelOutput& output,
       std::vector<int32_t> inliers;
       for (const int32_t local : mode.inliers) inliers.push_back(idx[local]);
       Eigen::Matrix3Xd model_points(3, k + 1), voted(3, k + 1);
+      // Per inlier: how many of its k + 1 votes (centre and keypoints) lie in the chosen modes.
+      std::vector<int> agreeing(inliers.size(), 1);
       for (int64_t j = 0; j < k; ++j) {
         const geometry::MeanShiftResult kp =
             geometry::MeanShift(gather(kp_votes[j], inliers), options.mean_shift);
         model_points.col(j) = model.keypoints_in_obj.col(j);
         voted.col(j) = kp.modes[0].position.cast<double>();
+        for (const int32_t local : kp.modes[0].inliers) ++agreeing[static_cast<size_t>(local)];
+      }
+      double evidence = 0;
+      for (size_t i = 0; i < inliers.size(); ++i) {
+        evidence += label_prob[inliers[i]] * agreeing[i] / static_cast<double>(k + 1);
       }
       model_points.col(k) = model.centre_in_obj;
       voted.col(k) = mode.position.cast<double>();
       PoseEstimate estimate;
       estimate.class_id = cls;
       estimate.num_points = mode.support();
-      estimate.score = share;
+      estimate.score = evidence / static_cast<double>(idx.size());
       try {
         estimate.cam0_from_obj = geometry::FitRigidTransform(model_points, voted);
       } catch (const core::Error&) {

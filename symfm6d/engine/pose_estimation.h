@@ -41,7 +41,10 @@ struct PoseEstimate {
   int class_id = 0;
   geometry::Rigid3d cam0_from_obj;
   int64_t num_points = 0;  ///< Inliers of the centre mode.
-  double score = 0;        ///< Share of the class's points in this instance's centre mode.
+  /// Confidence in [0, 1]: over the class's points, the mean of (segmentation probability of
+  /// the point's label) × (share of its k + 1 votes, centre and keypoints, that are inliers of
+  /// the modes the pose was fitted to); points outside this instance's centre mode count 0.
+  double score = 0;
 };
 
 /// Poses of batch element `b` of `output`; `points` is that element's [N, 3] cloud (view 0's

@@ -134,32 +134,6 @@ double AddS(const Eigen::Matrix3Xd& model_points, const Rigid3d& est, const Rigi
 // ---------------------------------------------------------------------------------------------
 // ADD(-S)
 
-InstanceMatch MatchByAddS(const AddSEvaluator& evaluator,
-                          int class_id,
-                          const Rigid3d& gt,
-                          const std::vector<PoseCandidate>& candidates,
-                          std::vector<bool>* used) {
-  SYMFM6D_CHECK(used != nullptr && used->size() == candidates.size(),
-                "MatchByAddS: ", used == nullptr ? 0 : used->size(), " used flags for ",
-                candidates.size(), " candidates");
-  InstanceMatch match;
-  match.add = match.adds = std::numeric_limits<double>::infinity();
-  for (size_t k = 0; k < candidates.size(); ++k) {
-    if ((*used)[k] || candidates[k].class_id != class_id) continue;
-    const double d = evaluator.AddS(candidates[k].cam_from_obj, gt);
-    if (match.index < 0 || d < match.adds) {
-      match.index = static_cast<int>(k);
-      match.adds = d;
-    }
-  }
-  if (match.index >= 0) {
-    (*used)[static_cast<size_t>(match.index)] = true;
-    match.add = Add(evaluator.model_points(),
-                    candidates[static_cast<size_t>(match.index)].cam_from_obj, gt);
-  }
-  return match;
-}
-
 std::vector<int> YcbSymmetricClassIds() { return {13, 16, 19, 20, 21}; }
 
 bool AddOrAddS::UsesAddS(int class_id) const {

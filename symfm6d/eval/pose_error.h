@@ -67,28 +67,6 @@ class AddSEvaluator {
 /// evaluates it once. Prefer AddSEvaluator when one model is evaluated against many poses.
 double AddS(const Eigen::Matrix3Xd& model_points, const Rigid3d& est, const Rigid3d& gt);
 
-/// One estimate a ground-truth instance can be matched to: its class and cam_from_obj pose.
-struct PoseCandidate {
-  int class_id = 0;
-  Rigid3d cam_from_obj;
-};
-
-/// A ground-truth instance's match: the candidate's index (−1 when none) and its ADD and ADD-S.
-struct InstanceMatch {
-  int index = -1;
-  double add = 0;   ///< Infinite when index is −1.
-  double adds = 0;  ///< Infinite when index is −1.
-};
-
-/// Greedy matching of one ground-truth instance of `class_id` (pose `gt`, cam_from_obj): among
-/// the candidates of that class not yet `used` (one flag per candidate), the one of lowest ADD-S
-/// (the first on ties); it is marked used. `evaluator` holds the class's model points.
-InstanceMatch MatchByAddS(const AddSEvaluator& evaluator,
-                          int class_id,
-                          const Rigid3d& gt,
-                          const std::vector<PoseCandidate>& candidates,
-                          std::vector<bool>* used);
-
 /// The 1-based YCB-Video class ids evaluated with ADD-S under ADD(-S) (PoseCNN, PVN3D, FFB6D
 /// `ycb_sym_cls_ids`): {13, 16, 19, 20, 21} = 024_bowl, 036_wood_block, 051_large_clamp,
 /// 052_extra_large_clamp, 061_foam_brick.

@@ -163,9 +163,21 @@ TEST(Pipeline, GenerateTrainResumeEvaluateInfer) {
   const RunResult scored =
       RunApp("symfm6d_eval", "--results " + eval_out + "/results.csv --dataset " + data +
                                  " --out " + results_out + " --min-visib 0");
+  EXPECT_EQ(metrics["run"]["matching"].get<std::string>(), "bop");  // auto on BOP data.
   if (CountLines(fs::path(eval_out) / "results.csv") > 1) {
     ASSERT_EQ(scored.exit_code, 0) << scored.output;
     EXPECT_TRUE(fs::exists(fs::path(results_out) / "metrics.md"));
+    EXPECT_NE(scored.output.find("Matching of estimates to ground truth: bop"), std::string::npos)
+        << scored.output;
+    const RunResult optimistic =
+        RunApp("symfm6d_eval", "--results " + eval_out + "/results.csv --dataset " + data +
+                                   " --out " + results_out +
+                                   "_optimistic --min-visib 0 --matching "
+                                   "optimistic-lowest-error");
+    ASSERT_EQ(optimistic.exit_code, 0) << optimistic.output;
+    EXPECT_EQ(ReadJson(fs::path(results_out + "_optimistic") / "metrics.json")["run"]["matching"]
+                  .get<std::string>(),
+              "optimistic-lowest-error");
   } else {
     // An untrained model may detect nothing: then no result names an image, a clear error.
     EXPECT_EQ(scored.exit_code, 1) << scored.output;

@@ -64,6 +64,19 @@ TEST(ExperimentConfig, WrongTypesAndRangesAreErrors) {
   ExperimentConfig keypoints;
   ApplyOverrides({"data.num_keypoints=9"}, keypoints);
   EXPECT_NE(ErrorOf([&] { keypoints.Check(); }).find("n_keypoints"), std::string::npos);
+  ExperimentConfig matching;
+  ApplyOverrides({"eval.matching=lowest"}, matching);
+  EXPECT_NE(ErrorOf([&] { matching.Check(); }).find("eval.matching: unknown matching 'lowest'"),
+            std::string::npos);
+}
+
+TEST(ExperimentConfig, MatchingAutoFollowsTheDatasetFormat) {
+  ExperimentConfig config;
+  EXPECT_EQ(config.Matching(), eval::Matching::kBop);
+  config.data.format = "ycbv";
+  EXPECT_EQ(config.Matching(), eval::Matching::kYcbVideo);
+  config.eval.matching = "optimistic-lowest-error";
+  EXPECT_EQ(config.Matching(), eval::Matching::kOptimisticLowestError);
 }
 
 TEST(ExperimentConfig, OverridesParseValuesAsYaml) {

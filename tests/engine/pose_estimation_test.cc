@@ -93,6 +93,54 @@ TEST(EstimatePoses, MultiInstanceSeparatesTwoObjectsOfOneClass) {
   }
 }
 
+// Two instances of one class: the votes of the second scatter (its keypoint offsets are noise),
+// so its pose is wrong; the score ranks the correct one first. Weaker segmentation lowers it too.
+TEST(EstimatePoses, TheCorrectEstimateScoresAboveAWrongOne) {
+  const Eigen::Matrix3Xd kps = Keypoints();
+  const std::vector<geometry::Rigid3d> poses = {Pose(0.3, {0.1, 0, 0.8}),
+                                                Pose(1.2, {-0.12, 0.02, 0.85})};
+  Scene scene = MakeScene({5, 5}, poses, kps, 1200, 0.005f);
+  const auto second = torch::indexing::Slice(1200, 2400);
+  torch::manual_seed(4);
+  for (int64_t j = 0; j < kps.cols(); ++j) {
+    scene.output.kp_offsets[0][j].index_put_({second}, torch::rand({1200, 3}) * 0.3 - 0.15);
+  }
+  std::map<int, ClassModel> classes = {{5, ClassModel{kps, Eigen::Vector3d::Zero(), 0.08, {}}}};
+  PoseEstimationOptions options;
+  options.multi_instance = true;
+  auto estimate_near = [&](const std::vector<PoseEstimate>& estimates, int o) {
+    const PoseEstimate* best = nullptr;
+    for (const PoseEstimate& e : estimates) {
+      const double d = (e.cam0_from_obj.translation() - poses[o].translation()).norm();
+      if (best == nullptr ||
+          d < (best->cam0_from_obj.translation() - poses[o].translation()).norm())
+        best = &e;
+    }
+    return best;
+  };
+  const std::vector<PoseEstimate> estimates =
+      EstimatePoses(scene.output, 0, scene.points, classes, options);
+  ASSERT_EQ(estimates.size(), 2u);
+  const PoseEstimate* correct = estimate_near(estimates, 0);
+  const PoseEstimate* wrong = estimate_near(estimates, 1);
+  ASSERT_NE(correct, wrong);
+  EXPECT_LT(geometry::RotationAngleDegrees(correct->cam0_from_obj.rotation(), poses[0].rotation()),
+            3.0);
+  EXPECT_GT(geometry::RotationAngleDegrees(wrong->cam0_from_obj.rotation(), poses[1].rotation()),
+            10.0);
+  EXPECT_GT(correct->score, 0.3);
+  EXPECT_LE(correct->score, 0.5 + 1e-9);  // Half of the class's points are its own.
+  EXPECT_LT(wrong->score, 0.6 * correct->score);
+
+  // The same votes with a less certain segmentation of the first object score lower.
+  const double before = correct->score;
+  scene.output.seg_logits[0][5].index_put_({torch::indexing::Slice(0, 1200)}, 1.0);
+  const std::vector<PoseEstimate> unsure =
+      EstimatePoses(scene.output, 0, scene.points, classes, options);
+  ASSERT_EQ(unsure.size(), 2u);
+  EXPECT_LT(estimate_near(unsure, 0)->score, 0.5 * before);
+}
+
 TEST(EstimatePoses, NoObjectsGiveAnEmptyResult) {
   const Eigen::Matrix3Xd kps = Keypoints();
   Scene scene = MakeScene({3}, {Pose(0.3, {0.1, 0, 0.8})}, kps, 500, 0.005f);

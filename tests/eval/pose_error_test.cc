@@ -200,32 +200,6 @@ TEST(AddOrAddS, PicksAddSForSymmetricClassesOnly) {
   EXPECT_NEAR(selector.Compute(2, evaluator, est, Rigid3d()), 2.0, 1e-12);
 }
 
-TEST(MatchByAddS, TakesTheNearestUnusedCandidateOfTheClass) {
-  const AddSEvaluator evaluator(Tv5Points());
-  const Rigid3d gt = Pose(Eigen::Matrix3d::Identity(), Eigen::Vector3d(0, 0, 1));
-  auto shifted = [&](double dx) {
-    return Pose(Eigen::Matrix3d::Identity(), Eigen::Vector3d(dx, 0, 1));
-  };
-  // Class 2's candidate is exact but of another class; of class 1's two, the one 0.1 off wins.
-  const std::vector<PoseCandidate> candidates = {
-      {1, shifted(0.3)}, {2, shifted(0.0)}, {1, shifted(0.1)}};
-  std::vector<bool> used(candidates.size(), false);
-  const InstanceMatch first = MatchByAddS(evaluator, 1, gt, candidates, &used);
-  EXPECT_EQ(first.index, 2);
-  EXPECT_NEAR(first.add, 0.1, 1e-12);
-  EXPECT_NEAR(first.adds, AddS(Tv5Points(), shifted(0.1), gt), 1e-12);
-  EXPECT_EQ(used, (std::vector<bool>{false, false, true}));
-  // A second instance of class 1 gets the remaining candidate, a third none.
-  const InstanceMatch second = MatchByAddS(evaluator, 1, gt, candidates, &used);
-  EXPECT_EQ(second.index, 0);
-  EXPECT_NEAR(second.add, 0.3, 1e-12);
-  const InstanceMatch third = MatchByAddS(evaluator, 1, gt, candidates, &used);
-  EXPECT_EQ(third.index, -1);
-  EXPECT_TRUE(std::isinf(third.add) && std::isinf(third.adds));
-  std::vector<bool> wrong_size(1, false);
-  EXPECT_THROW(MatchByAddS(evaluator, 1, gt, candidates, &wrong_size), core::Error);
-}
-
 // ------------------------------------------------------------------------------------------------
 // BOP errors
 
