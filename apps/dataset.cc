@@ -52,8 +52,9 @@ struct DatasetFlags {
 // What a check found.
 struct Report {
   int64_t scenes = 0, frames = 0;
-  std::map<int, int64_t> instances;  ///< Per class.
-  std::map<int, double> visib_sum;   ///< Per class, sum of visible fractions.
+  std::map<int, int64_t> instances;    ///< Per class.
+  std::map<int, double> visib_sum;     ///< Per class, sum of the known visible fractions.
+  std::map<int, int64_t> visib_known;  ///< Per class, instances whose visible fraction is known.
   std::vector<std::string> problems;
   void Problem(const std::string& p) { problems.push_back(p); }
 };
@@ -134,8 +135,10 @@ void CheckBop(const DatasetFlags& flags, Report& report) {
           for (size_t g = 0; g < image.gt.size(); ++g) {
             const int id = image.gt[g].obj_id;
             ++report.instances[id];
-            const double visib = g < image.gt_info.size() ? image.gt_info[g].visib_fract : 1.0;
-            report.visib_sum[id] += visib;
+            if (g < image.gt_info.size()) {  // Without scene_gt_info.json it is unknown.
+              report.visib_sum[id] += image.gt_info[g].visib_fract;
+              ++report.visib_known[id];
+            }
             if (g >= frame.masks_visib.size() || frame.masks_visib[g].empty()) continue;
             const double share =
                 MaskInsideProjection(frame.masks_visib[g], frame.camera, {image.gt[g].cam_from_obj},
@@ -195,7 +198,12 @@ void CheckFrames(const DatasetFlags& flags, io::DatasetFormat format, Report& re
             const data::FrameObject& object = frame.objects[k];
             ++report.instances[object.obj_id];
             const bool visible = cv::countNonZero(object.mask_visib) > 0;
-            report.visib_sum[object.obj_id] += visible ? 1.0 : 0.0;
+            // YCB-Video and MV-YCB frames carry no visible fraction (a label image, not the
+            // object's full projection): it is reported as unknown, not made up.
+            if (object.visib_fract >= 0) {
+              report.visib_sum[object.obj_id] += object.visib_fract;
+              ++report.visib_known[object.obj_id];
+            }
             const auto model = models.find(object.obj_id);
             if (model == models.end()) {
               report.Problem(frame.where + ": object " + std::to_string(k) + " has class id " +
@@ -240,8 +248,19 @@ int RunCheck(const DatasetFlags& flags) {
               static_cast<long long>(report.scenes), static_cast<long long>(report.frames));
   std::printf("| class | instances | mean visible fraction |\n|--:|--:|--:|\n");
   for (const auto& [id, n] : report.instances) {
-    std::printf("| %d | %lld | %.2f |\n", id, static_cast<long long>(n),
-                n > 0 ? report.visib_sum[id] / static_cast<double>(n) : 0.0);
+    const int64_t known = report.visib_known[id];
+    char visib[32] = "n/a";
+    if (known > 0) {
+      std::snprintf(visib, sizeof(visib), "%.2f",
+                    report.visib_sum[id] / static_cast<double>(known));
+    }
+    std::printf("| %d | %lld | %s |\n", id, static_cast<long long>(n), visib);
+  }
+  if (std::any_of(report.instances.begin(), report.instances.end(),
+                  [&](const auto& item) { return report.visib_known[item.first] < item.second; })) {
+    std::printf(
+        "n/a or partial: this layout has no visible fraction for some objects (BOP: no "
+        "scene_gt_info.json; YCB-Video and MV-YCB: label images only)\n");
   }
   if (report.problems.empty()) {
     std::printf("no problems found\n");

@@ -51,6 +51,9 @@ TEST(Layouts, YcbVideoGenerateCheckTrainEvaluate) {
   ASSERT_EQ(check.exit_code, 0) << check.output;
   EXPECT_NE(check.output.find("3 scenes, 9 frames"), std::string::npos) << check.output;
   EXPECT_NE(check.output.find("no problems found"), std::string::npos) << check.output;
+  // Label images give no visible fraction: unknown, not 1.00.
+  EXPECT_NE(check.output.find(" | n/a |"), std::string::npos) << check.output;
+  EXPECT_EQ(check.output.find("| 1.00 |"), std::string::npos) << check.output;
 
   const std::string config = "--config " + kSource +
                              "/configs/train/main.yaml --no-progress --set data.format=ycbv "
@@ -70,6 +73,7 @@ TEST(Layouts, YcbVideoGenerateCheckTrainEvaluate) {
   // The test video's frames 1-3 form one group; its objects are scored by their class names.
   EXPECT_EQ(metrics["run"]["split"], "test");
   EXPECT_EQ(metrics["run"]["groups"], 1);
+  EXPECT_EQ(metrics["run"]["matching"], "ycbv");  // eval.matching auto on YCB-Video data.
   ASSERT_FALSE(metrics["classes"].empty()) << metrics.dump();
   EXPECT_GT(metrics["all"]["instances"].get<int>(), 0);
   for (const auto& row : metrics["classes"]) {

@@ -54,6 +54,7 @@ TEST(Pipeline, GenerateTrainResumeEvaluateInfer) {
   ASSERT_EQ(check.exit_code, 0) << check.output;
   EXPECT_NE(check.output.find("4 scenes, 12 frames"), std::string::npos) << check.output;
   EXPECT_NE(check.output.find("no problems found"), std::string::npos) << check.output;
+  EXPECT_EQ(check.output.find("n/a"), std::string::npos) << check.output;  // scene_gt_info.json.
   const fs::path broken = root / "broken";
   fs::copy(data, broken, fs::copy_options::recursive);
   size_t moved = 0;  // The most visible object of image 1.
