@@ -8,8 +8,9 @@
 // Writes DIR/metrics.md, metrics.csv, metrics.json (per class, pooled "All", mean over classes:
 // ADD-S AUC, ADD(-S) AUC, ADD-S < 2 cm, ADD(-S) < 2 cm; timings), DIR/auc.png (accuracy-threshold
 // curves), and with a model DIR/results.csv (BOP results format: poses in view 0 of each
-// group), DIR/groups.json (the evaluated view groups) and DIR/overlays/ (every view with the
-// ground-truth outlines in white and the estimates in class colours).
+// group), DIR/instances.csv (every scored object's errors, eval/instances.h), DIR/groups.json (the
+// evaluated view groups) and DIR/overlays/ (every view with the ground-truth outlines in white and
+// the estimates in class colours).
 #include "symfm6d/core/check.h"
 #include "symfm6d/core/logging.h"
 #include "symfm6d/core/timer.h"
@@ -18,6 +19,7 @@
 #include "symfm6d/engine/evaluator.h"
 #include "symfm6d/engine/experiment.h"
 #include "symfm6d/engine/visualize.h"
+#include "symfm6d/eval/instances.h"
 #include "symfm6d/eval/matching.h"
 #include "symfm6d/eval/pose_error.h"
 #include "symfm6d/eval/report.h"
@@ -193,6 +195,12 @@ void RunModelEval(const CommonFlags& common, const EvalFlags& flags) {
   engine::EvaluateOptions options;
   options.config = config.eval;
   options.matching = config.Matching();
+  if (!config.eval.instances_file.empty()) {
+    std::set<eval::InstanceKey> keys;
+    for (const eval::InstanceRecord& r : eval::ReadInstancesCsv(config.eval.instances_file))
+      keys.insert(r.key);
+    options.instances = std::make_shared<const std::set<eval::InstanceKey>>(std::move(keys));
+  }
   options.loss = config.train.loss;
   options.device = device;
   options.workers = config.data.workers;
@@ -200,6 +208,7 @@ void RunModelEval(const CommonFlags& common, const EvalFlags& flags) {
   core::Timer timer;
   const engine::EvaluationResult r = engine::Evaluate(model, dataset, options, on_sample);
   io::WriteBopResultsCsv(flags.out + "/results.csv", results);
+  eval::WriteInstancesCsv(flags.out + "/instances.csv", r.records);
   const nlohmann::json extra = {{"checkpoint", flags.checkpoint},
                                 {"dataset", config.data.dataset},
                                 {"split", split},

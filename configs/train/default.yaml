@@ -17,7 +17,8 @@ data:
   max_train_scenes: -1        # -1: all scenes of the split
   max_val_scenes: -1
   workers: 2                  # loader threads building samples ahead of the network
-  groups_file: ""             # fixed evaluation view groups (JSON); empty: consecutive image ids
+  groups_file: ""             # fixed evaluation view groups (JSON); empty: consecutive image ids;
+                              # groups longer than num_views keep their first num_views images
   augment: true               # training only; evaluation never augments
   color_jitter: true          # torchvision ColorJitter(0.2, 0.2, 0.2, 0.05), as the reference
   rgb_noise: true             # the reference's rgb_add_noise (HSV, sharpen, blur, noise)
@@ -89,3 +90,6 @@ eval:
                               # object), ycbv (the best-scoring per class), optimistic-lowest-error
                               # (the lowest error whatever the score), auto (ycbv for data.format
                               # ycbv, else bop)
+  instances_file: ""          # symfm6d_eval: score exactly the objects listed in this instances.csv
+                              # (another evaluation's; a miss is an infinite error): the common
+                              # list of paired comparisons; empty: min_object_points decides

@@ -2,6 +2,7 @@
 
 #include "symfm6d/core/check.h"
 #include "symfm6d/core/file_io.h"
+#include "symfm6d/core/logging.h"
 #include "symfm6d/core/random.h"
 #include "symfm6d/data/frame_source.h"
 #include "symfm6d/io/image_io.h"
@@ -277,14 +278,19 @@ MultiViewDataset::MultiViewDataset(DatasetOptions options, ObjectModels models)
   }
   if (!options_.groups_file.empty()) {
     fixed_groups_ = ReadViewGroups(options_.groups_file);
+    int64_t shortened = 0;
     for (size_t i = 0; i < fixed_groups_.size(); ++i) {
-      const ViewGroup& group = fixed_groups_[i];
+      ViewGroup& group = fixed_groups_[i];
       const auto scene = scene_images_.find(group.scene_id);
       SYMFM6D_CHECK(scene != scene_images_.end(), "view groups file '", options_.groups_file,
                     "' entry ", i, ": scene ", group.scene_id, " is not in the dataset");
-      SYMFM6D_CHECK(static_cast<int>(group.image_ids.size()) == v, "view groups file '",
+      SYMFM6D_CHECK(static_cast<int>(group.image_ids.size()) >= v, "view groups file '",
                     options_.groups_file, "' entry ", i, ": ", group.image_ids.size(),
                     " images, DatasetOptions.num_views is ", v);
+      if (static_cast<int>(group.image_ids.size()) > v) {
+        group.image_ids.resize(static_cast<size_t>(v));
+        ++shortened;
+      }
       for (const int im_id : group.image_ids) {
         const bool usable =
             std::find(scene->second.begin(), scene->second.end(), im_id) != scene->second.end();
@@ -296,6 +302,10 @@ MultiViewDataset::MultiViewDataset(DatasetOptions options, ObjectModels models)
         SYMFM6D_THROW("view groups file '", options_.groups_file, "' entry ", i, ": image ", im_id,
                       " of '", source_->SceneName(group.scene_id), "' has no camera pose");
       }
+    }
+    if (shortened > 0) {
+      SYMFM6D_LOG_INFO("{}: {} of {} groups keep their first {} view(s)", options_.groups_file,
+                       shortened, fixed_groups_.size(), v);
     }
   }
 }

@@ -93,7 +93,10 @@ struct DatasetOptions {
   /// in random combinations). Off (evaluation): fixed groups (consecutive image ids) or
   /// `groups_file`.
   bool random_grouping = false;
-  std::string groups_file;     ///< Fixed groups to use (ReadViewGroups); empty: consecutive.
+  /// Fixed groups to use (ReadViewGroups); empty: consecutive. Groups with more images than
+  /// num_views keep their first num_views (view 0 first): a 1-view evaluation of a 3-view run's
+  /// groups.json sees the same view-0 images.
+  std::string groups_file;
   int max_scenes = -1;         ///< Use only the first N scenes (−1: all).
   std::vector<int> scene_ids;  ///< Use only these scenes (empty: all).
   preprocess::SampleOptions sample;

@@ -60,6 +60,7 @@ EvaluationResult Evaluate(models::PoseNet& model,
   core::ProgressBar bar(std::max<int64_t>(n, 1), options.label, "sample", progress);
 
   EvaluationResult result;
+  int64_t listed_found = 0;
   double loss_sum = 0;
   int64_t num_estimates = 0;
   core::Timer load_timer;
@@ -103,10 +104,20 @@ EvaluationResult Evaluate(models::PoseNet& model,
     for (const PoseEstimate& estimate : sample.estimates)
       candidates.push_back({estimate.class_id, estimate.cam0_from_obj, estimate.score});
     std::vector<eval::GroundTruthInstance> gts;
+    std::map<int, int> occurrences;
     for (const preprocess::ObjectTarget& gt : loaded.objects) {
+      const eval::InstanceKey key{loaded.group.scene_id, loaded.group.image_ids[0], gt.class_id,
+                                  occurrences[gt.class_id]++};
       const int64_t count = labelled.count(gt.class_id) ? labelled[gt.class_id] : 0;
-      if (count < options.config.min_object_points || adds.count(gt.class_id) == 0) continue;
+      if (adds.count(gt.class_id) == 0) continue;
+      if (options.instances != nullptr) {
+        if (options.instances->count(key) == 0) continue;
+        ++listed_found;
+      } else if (count < options.config.min_object_points) {
+        continue;
+      }
       ObjectResult object;
+      object.key = key;
       object.class_id = gt.class_id;
       object.cam0_from_obj_gt = gt.cam0_from_obj;
       object.labelled_points = count;
@@ -121,7 +132,24 @@ EvaluationResult Evaluate(models::PoseNet& model,
         object.estimate = sample.estimates[static_cast<size_t>(matches[g].index)];
       object.add = matches[g].add;
       object.adds = matches[g].adds;
+      const data::ObjectModel& model = dataset->models().at(object.class_id);
+      object.kp_err_m = object.kp_err_nearest_hyp_m = std::numeric_limits<double>::quiet_NaN();
+      if (object.estimate &&
+          object.estimate->voted_keypoints.cols() == model.keypoints_in_obj.cols()) {
+        const Eigen::Matrix3Xd& voted = object.estimate->voted_keypoints;
+        auto error = [&](const geometry::Rigid3d& cam0_from_obj) {
+          return (voted - cam0_from_obj * model.keypoints_in_obj).colwise().norm().mean();
+        };
+        object.kp_err_m = error(object.cam0_from_obj_gt);
+        object.kp_err_nearest_hyp_m = object.kp_err_m;
+        for (const geometry::Rigid3d& obj_from_obj : model.hypotheses) {
+          object.kp_err_nearest_hyp_m =
+              std::min(object.kp_err_nearest_hyp_m, error(object.cam0_from_obj_gt * obj_from_obj));
+        }
+      }
       result.instances.push_back({object.class_id, object.add, object.adds});
+      result.records.push_back({object.key, model.symmetric(), object.add, object.adds,
+                                object.kp_err_m, object.kp_err_nearest_hyp_m});
     }
     loss_sum += sample.loss;
     result.mean_forward_s += sample.forward_s;
@@ -139,6 +167,15 @@ EvaluationResult Evaluate(models::PoseNet& model,
   const double used_samples = static_cast<double>(result.samples.size());
   SYMFM6D_CHECK(used_samples > 0, options.label, ": no usable sample among ", n, " (",
                 result.skipped, " skipped)");
+  if (options.instances != nullptr &&
+      listed_found != static_cast<int64_t>(options.instances->size())) {
+    std::set<eval::InstanceKey> missing = *options.instances;
+    for (const eval::InstanceRecord& r : result.records) missing.erase(r.key);
+    SYMFM6D_THROW(options.label, ": ", missing.size(), " of the ", options.instances->size(),
+                  " listed objects are not among the evaluated samples' objects (first: ",
+                  missing.empty() ? std::string("?") : missing.begin()->ToString(),
+                  "); evaluate the same groups (data.groups_file) and split");
+  }
   result.mean_loss = loss_sum / used_samples;
   result.mean_pose_s_per_object =
       num_estimates > 0 ? result.mean_pose_s / static_cast<double>(num_estimates) : 0.0;

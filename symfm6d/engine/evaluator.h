@@ -7,6 +7,7 @@
 #include "symfm6d/engine/experiment.h"
 #include "symfm6d/engine/pose_estimation.h"
 #include "symfm6d/eval/auc.h"
+#include "symfm6d/eval/instances.h"
 #include "symfm6d/eval/matching.h"
 #include "symfm6d/losses/losses.h"
 #include "symfm6d/models/network.h"
@@ -16,6 +17,7 @@
 #include <functional>
 #include <map>
 #include <memory>
+#include <set>
 #include <vector>
 
 namespace symfm6d::engine {
@@ -28,11 +30,15 @@ std::vector<int> SymmetricClassIds(const data::ObjectModels& models);
 
 /// One scored ground-truth object of a sample.
 struct ObjectResult {
+  eval::InstanceKey key;  ///< Names the object in every evaluation of the same groups.
   int class_id = 0;
   geometry::Rigid3d cam0_from_obj_gt;
   std::optional<PoseEstimate> estimate;  ///< Empty: missed (errors are +inf).
   int64_t labelled_points = 0;           ///< Its points in the fused cloud.
   double add = 0, adds = 0;              ///< Metres.
+  /// Mean distance of the estimate's voted keypoints to the ground truth's, for the annotated
+  /// pose and for the nearest symmetry hypothesis (eval/instances.h); NaN when missed.
+  double kp_err_m = 0, kp_err_nearest_hyp_m = 0;
 };
 
 struct SampleResult {
@@ -46,6 +52,7 @@ struct SampleResult {
 struct EvaluationResult {
   std::vector<SampleResult> samples;
   std::vector<eval::InstanceErrors> instances;
+  std::vector<eval::InstanceRecord> records;  ///< The same objects, in the same order.
   eval::MetricSummary summary;
   double mean_loss = 0;
   int64_t skipped = 0;  ///< Unusable samples (too few points, unreadable files).
@@ -60,6 +67,10 @@ using SampleCallback =
 struct EvaluateOptions {
   EvalConfig config;
   eval::Matching matching = eval::Matching::kBop;  ///< ExperimentConfig::Matching().
+  /// When set, exactly these objects are scored (whatever their points in the cloud; a miss is an
+  /// infinite error), and each must be among the evaluated samples' objects: the common list
+  /// of a paired comparison (eval.instances_file).
+  std::shared_ptr<const std::set<eval::InstanceKey>> instances;
   losses::LossOptions loss;
   torch::Device device = torch::kCPU;
   int workers = 2;
@@ -69,8 +80,9 @@ struct EvaluateOptions {
 
 /// Evaluates `model` (switched to eval mode, no gradients) on every sample of `dataset` (epoch 0,
 /// in order; at most config.max_samples when >= 0). Ground-truth objects with at least
-/// config.min_object_points labelled points are scored, matched to the estimates by
-/// `matching` (eval::MatchImage). Throws when no sample is usable.
+/// config.min_object_points labelled points (or those of `instances`) are scored, matched to the
+/// estimates by `matching` (eval::MatchImage). Throws when no sample is usable, or when a listed
+/// instance is not found.
 EvaluationResult Evaluate(models::PoseNet& model,
                           std::shared_ptr<const data::MultiViewDataset> dataset,
                           const EvaluateOptions& options,

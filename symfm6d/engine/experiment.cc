@@ -178,6 +178,7 @@ const std::vector<Key>& KeyTable() {
       SYMFM6D_KEY("eval.max_samples", int, eval.max_samples),
       SYMFM6D_KEY("eval.overlays", int, eval.overlays),
       SYMFM6D_KEY("eval.matching", std::string, eval.matching),
+      SYMFM6D_KEY("eval.instances_file", std::string, eval.instances_file),
   };
 #undef SYMFM6D_KEY
   return table;

@@ -49,6 +49,9 @@ struct EvalConfig {
   /// How estimates are matched to ground truth (eval/matching.h): bop, ycbv,
   /// optimistic-lowest-error, or auto (ycbv for data.format ycbv, bop otherwise).
   std::string matching = "auto";
+  /// symfm6d_eval: score exactly the objects of this instances.csv (another evaluation's), the
+  /// common list of a paired comparison; empty: objects with min_object_points.
+  std::string instances_file;
 };
 
 struct ExperimentConfig {

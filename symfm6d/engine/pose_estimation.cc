@@ -127,6 +127,7 @@ std::vector<PoseEstimate> EstimatePoses(const models::ModelOutput& output,
       estimate.class_id = cls;
       estimate.num_points = mode.support();
       estimate.score = evidence / static_cast<double>(idx.size());
+      estimate.voted_keypoints = voted.leftCols(k);
       try {
         estimate.cam0_from_obj = geometry::FitRigidTransform(model_points, voted);
       } catch (const core::Error&) {

@@ -45,6 +45,8 @@ struct PoseEstimate {
   /// the point's label) × (share of its k + 1 votes, centre and keypoints, that are inliers of
   /// the modes the pose was fitted to); points outside this instance's centre mode count 0.
   double score = 0;
+  /// 3×K: the keypoint modes the pose was fitted to (view 0's frame, metres).
+  Eigen::Matrix3Xd voted_keypoints;
 };
 
 /// Poses of batch element `b` of `output`; `points` is that element's [N, 3] cloud (view 0's

@@ -158,6 +158,49 @@ TEST(Pipeline, GenerateTrainResumeEvaluateInfer) {
   EXPECT_EQ(metrics["run"]["groups"].get<int>(), 1);
   EXPECT_GE(metrics["run"]["per_group_forward_s"].get<double>(), 0.0);
 
+  // The same groups seen by view 0 alone, scored on the 3-view evaluation's list of objects (a
+  // miss is an infinite error), and the paired comparison of the two.
+  const std::string listed = "eval.instances_file=" + eval_out + "/instances.csv ";
+  const std::string one_view_out = (root / "eval_1view").string();
+  const RunResult one_view_eval =
+      RunApp("symfm6d_eval",
+             config + "--checkpoint " + run + "/last.pt --out " + one_view_out +
+                 " --set data.num_views=1 data.points_per_view=1536 data.groups_file=" + eval_out +
+                 "/groups.json " + listed);
+  ASSERT_EQ(one_view_eval.exit_code, 0) << one_view_eval.output;
+  const size_t listed_objects = CountLines(fs::path(eval_out) / "instances.csv");
+  EXPECT_GT(listed_objects, 1u);
+  EXPECT_EQ(CountLines(fs::path(one_view_out) / "instances.csv"), listed_objects);
+  const std::string compare_out = (root / "compare").string();
+  const RunResult compared = RunApp(
+      "symfm6d_compare", "--a " + eval_out + "/instances.csv --b " + one_view_out +
+                             "/instances.csv --label-a '3 views' --label-b '1 view' --resamples "
+                             "200 --out " +
+                             compare_out);
+  ASSERT_EQ(compared.exit_code, 0) << compared.output;
+  EXPECT_NE(compared.output.find("Decision rule"), std::string::npos) << compared.output;
+  for (const char* file : {"compare.md", "compare.json", "compare.png"}) {
+    EXPECT_TRUE(fs::exists(fs::path(compare_out) / file)) << file;
+  }
+  // A list of objects from other groups names the first one it cannot find.
+  const std::string other_list = (root / "other_instances.csv").string();
+  {
+    std::ifstream in(fs::path(eval_out) / "instances.csv");
+    std::string header;
+    std::getline(in, header);
+    std::ofstream(other_list) << header << "\n77,0,2,0,0,0.1,0.1,nan,nan\n";
+  }
+  const RunResult other_groups =
+      RunApp("symfm6d_eval", config + "--checkpoint " + run + "/last.pt --out " +
+                                 (root / "eval_other_list").string() +
+                                 " --set eval.instances_file=" + other_list);
+  EXPECT_EQ(other_groups.exit_code, 1) << other_groups.output;
+  EXPECT_NE(other_groups.output.find("listed objects are not among the evaluated"),
+            std::string::npos)
+      << other_groups.output;
+  EXPECT_NE(other_groups.output.find("scene 77 image 0 class 2"), std::string::npos)
+      << other_groups.output;
+
   // Scoring the results file it wrote gives a table as well (the same objects where the model
   // found them; objects it missed count as misses in both).
   const std::string results_out = (root / "results_eval").string();

@@ -444,6 +444,15 @@ TEST_F(DatasetTest, GroupsFileRoundTrips) {
   EXPECT_EQ(dataset.size(), 2);
   EXPECT_EQ(dataset.Groups(0), groups);
   EXPECT_EQ(dataset.Get(0, 0)->group, groups[0]);
+  // One view from the same file: view 0 of every group, so both see the same first images.
+  DatasetOptions single = Options(1);
+  single.groups_file = path;
+  const MultiViewDataset one_view(single, *models_);
+  EXPECT_EQ(one_view.Groups(0), (std::vector<ViewGroup>{{1, {4}}, {0, {0}}}));
+  // Fewer images than views cannot be filled.
+  WriteViewGroups(path, {{1, {4, 2}}});
+  EXPECT_ERROR_NAMING(MultiViewDataset(options, *models_),
+                      "2 images, DatasetOptions.num_views is 3");
 
   WriteText(path, R"([{"scene_id": 0, "image_ids": [0, "x"]}])");
   EXPECT_ERROR_NAMING(ReadViewGroups(path), "groups.json");
