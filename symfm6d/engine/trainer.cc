@@ -417,8 +417,11 @@ std::vector<EpochSummary> Train(models::PoseNet& model,
           data_s / static_cast<double>(loss_count));
     }
     const bool epoch_done = state.data_position + global_batch > per_epoch;
+    // Stopped by max_steps mid-epoch: the last checkpoint is the run's final model, so it gets
+    // precise statistics as well.
+    const bool run_done = options.max_steps >= 0 && state.step >= options.max_steps;
     summary.train_loss = loss_count > 0 ? loss_sum / static_cast<double>(loss_count) : 0.0;
-    if (epoch_done && options.precise_bn_samples > 0) {
+    if ((epoch_done || run_done) && options.precise_bn_samples > 0) {
       // Rank 0's statistics for every rank, so that the replicas stay identical.
       if (lead) {
         core::Timer bn_timer;

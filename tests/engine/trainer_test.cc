@@ -176,6 +176,28 @@ TEST(RecomputeBatchNormStatistics, AveragesTheSamplesBatchStatistics) {
   EXPECT_GT(momenta, 0);
 }
 
+// A run stopped by max_steps in the middle of an epoch ends with precise statistics, as one that
+// ends with its epoch: its last checkpoint is what an experiment evaluates.
+TEST(Train, StoppingAtMaxStepsMidEpochEndsWithPreciseStatistics) {
+  torch::set_num_threads(1);
+  models::PoseNet model = TinyModel(/*dropout=*/false);
+  SyntheticSourceOptions relief;
+  relief.relief = true;
+  SyntheticSource source(4, relief);
+  TrainerOptions options = Options(::testing::TempDir() + "/train_precise_stop");
+  options.max_steps = 1;  // 1 of the epoch's 2 steps.
+  options.precise_bn_samples = 2;
+  Train(model, source, options);
+  const std::vector<torch::Tensor> trained = RunningStatistics(model);
+  EXPECT_EQ(RecomputeBatchNormStatistics(model, source, 0, 2), 2);
+  const std::vector<torch::Tensor> recomputed = RunningStatistics(model);
+  ASSERT_EQ(trained.size(), recomputed.size());
+  ASSERT_GT(trained.size(), 20u);
+  for (size_t i = 0; i < trained.size(); ++i) {
+    EXPECT_TRUE(torch::allclose(trained[i], recomputed[i], 1e-4, 1e-6)) << "statistic " << i;
+  }
+}
+
 TEST(TrainerOptions, InvalidValuesNameTheKey) {
   TrainerOptions options;
   options.run_dir = "x";
