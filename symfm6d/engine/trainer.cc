@@ -105,6 +105,15 @@ int64_t RecomputeBatchNormStatistics(models::PoseNet& model,
     bn.reset_running_stats();
   });
   model->train();
+  // The cumulative averages give the mean of the samples' means and of their variances. The
+  // variance of all samples' values together also has the spread of the samples' means (law of
+  // total variance), which matters where a sample has few values per channel (one view: 4 points
+  // in RandLA-Net's last layer). Each sample's mean is recovered from the cumulative average.
+  std::vector<torch::Tensor> previous_mean, sum_of_squared_means;
+  ForEachBatchNorm(*model, [&](auto& bn) {
+    previous_mean.push_back(bn.running_mean.clone());
+    sum_of_squared_means.push_back(torch::zeros_like(bn.running_mean));
+  });
   int64_t used = 0;
   {
     torch::NoGradGuard no_grad;
@@ -114,7 +123,27 @@ int64_t RecomputeBatchNormStatistics(models::PoseNet& model,
       if (!batch.has_value()) continue;
       model->forward(data::ToDevice(*batch, device).input);
       ++used;
+      size_t j = 0;
+      ForEachBatchNorm(*model, [&](auto& bn) {
+        const double k = static_cast<double>(bn.num_batches_tracked.template item<int64_t>());
+        if (k >= 1) {
+          const torch::Tensor mean = bn.running_mean * k - previous_mean[j] * (k - 1);
+          sum_of_squared_means[j] += mean * mean;
+          previous_mean[j] = bn.running_mean.clone();
+        }
+        ++j;
+      });
     }
+    size_t j = 0;
+    ForEachBatchNorm(*model, [&](auto& bn) {
+      const double k = static_cast<double>(bn.num_batches_tracked.template item<int64_t>());
+      if (k >= 2) {
+        const torch::Tensor spread =
+            (sum_of_squared_means[j] / k - bn.running_mean * bn.running_mean).clamp_min(0);
+        bn.running_var.add_(spread);
+      }
+      ++j;
+    });
   }
   size_t next = 0;
   ForEachBatchNorm(*model, [&](auto& bn) { bn.options.momentum(momenta[next++]); });

@@ -78,8 +78,10 @@ struct TrainerOptions {
 };
 
 /// Precise BN: resets the running statistics of every batch norm of `model` and recomputes them,
-/// in training mode without gradients, as the average over the first `samples` usable samples of
-/// `epoch` of `source` (each forward pass weighs 1/count). The momenta are restored afterwards.
+/// in training mode without gradients, over the first `samples` usable samples of `epoch` of
+/// `source`: the mean is the average of the samples' means, the variance the average of their
+/// variances plus the variance of their means (the statistics of all samples' values together,
+/// for samples of equal size). The momenta are restored afterwards.
 /// Returns the number of samples used. Leaves the model in training mode.
 int64_t RecomputeBatchNormStatistics(models::PoseNet& model,
                                      BatchSource& source,

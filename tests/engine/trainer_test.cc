@@ -137,9 +137,10 @@ std::vector<torch::Tensor> RunningStatistics(models::PoseNet& model) {
   return stats;
 }
 
-// Precise BN: the statistics become the plain average of the samples' batch statistics, whatever
-// they were before; the momenta are kept.
-TEST(RecomputeBatchNormStatistics, AveragesTheSamplesBatchStatistics) {
+// Precise BN: the statistics become those of the samples together (the mean of their means; the
+// mean of their variances plus the variance of their means), whatever they were before; the
+// momenta are kept.
+TEST(RecomputeBatchNormStatistics, GivesTheStatisticsOfTheSamplesTogether) {
   models::PoseNet model = TinyModel(/*dropout=*/false);
   SyntheticSourceOptions relief;
   relief.relief = true;
@@ -159,7 +160,13 @@ TEST(RecomputeBatchNormStatistics, AveragesTheSamplesBatchStatistics) {
   ASSERT_EQ(both.size(), first_only.size());
   double largest_change = 0;
   for (size_t i = 0; i < both.size(); ++i) {
-    const torch::Tensor expected = 0.5 * (first_only[i] + second_only[i]);
+    // Pairs of (mean, variance): the mean of the means; the mean of the variances plus the
+    // variance of the two means, ((m1 − m2) / 2)².
+    torch::Tensor expected = 0.5 * (first_only[i] + second_only[i]);
+    if (i % 2 == 1) {
+      const torch::Tensor half = 0.5 * (first_only[i - 1] - second_only[i - 1]);
+      expected = expected + half * half;
+    }
     EXPECT_TRUE(torch::allclose(both[i], expected, 1e-4, 1e-6)) << "statistic " << i;
     largest_change =
         std::max(largest_change, (first_only[i] - second_only[i]).abs().max().item<double>());
