@@ -239,7 +239,9 @@ void RunResultsEval(const EvalFlags& flags) {
                                       ? eval::Matching::kBop
                                       : eval::ParseMatching(flags.matching, "--matching");
   const std::string split = flags.split.empty() ? "test" : flags.split;
-  const std::vector<io::BopResult> results = io::ReadBopResultsCsv(flags.results);
+  geometry::RotationRepairs result_rotations, gt_rotations;
+  const std::vector<io::BopResult> results =
+      io::ReadBopResultsCsv(flags.results, &result_rotations);
   data::ObjectModelOptions model_options;
   const data::ObjectModels models = data::LoadBopObjectModels(flags.dataset, model_options);
   std::map<int, std::unique_ptr<eval::AddSEvaluator>> adds;
@@ -257,6 +259,7 @@ void RunResultsEval(const EvalFlags& flags) {
   std::set<std::pair<int, int>> scored_images;
   for (int scene_id : dataset.SceneIds()) {
     const io::BopScene scene = dataset.ReadScene(scene_id);
+    gt_rotations.Merge(scene.rotation_repairs());
     for (int im_id : scene.ImageIds()) {
       const io::BopImage& image = scene.image(im_id);
       const auto it = by_image.find({scene_id, im_id});
@@ -291,9 +294,19 @@ void RunResultsEval(const EvalFlags& flags) {
     }
   }
   fs::create_directories(flags.out);
-  const nlohmann::json extra = {{"results", flags.results}, {"dataset", flags.dataset},
-                                {"split", split},           {"images", images},
-                                {"matched", matched},       {"min_visib_fract", flags.min_visib}};
+  const nlohmann::json extra = {{"results", flags.results},
+                                {"dataset", flags.dataset},
+                                {"split", split},
+                                {"images", images},
+                                {"matched", matched},
+                                {"min_visib_fract", flags.min_visib},
+                                // Rotations rounded in the files, projected onto the nearest
+                                // rotation (geometry::RotationFromFile).
+                                {"results_rotations_projected", result_rotations.projected},
+                                {"results_rotations_max_deviation", result_rotations.max_deviation},
+                                {"gt_rotations_read", gt_rotations.read},
+                                {"gt_rotations_projected", gt_rotations.projected},
+                                {"gt_rotations_max_deviation", gt_rotations.max_deviation}};
   WriteReport(flags.out, instances, models, engine::EvalConfig{}, matching, extra);
 }
 

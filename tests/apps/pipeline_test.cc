@@ -219,6 +219,10 @@ TEST(Pipeline, GenerateTrainResumeEvaluateInfer) {
                                    "_optimistic --min-visib 0 --matching "
                                    "optimistic-lowest-error");
     ASSERT_EQ(optimistic.exit_code, 0) << optimistic.output;
+    // The generator writes exact rotations: none was projected.
+    const nlohmann::json scored_run = ReadJson(fs::path(results_out) / "metrics.json")["run"];
+    EXPECT_GT(scored_run["gt_rotations_read"].get<int>(), 0);
+    EXPECT_EQ(scored_run["gt_rotations_projected"].get<int>(), 0);
     EXPECT_EQ(ReadJson(fs::path(results_out + "_optimistic") / "metrics.json")["run"]["matching"]
                   .get<std::string>(),
               "optimistic-lowest-error");
