@@ -201,37 +201,61 @@ TEST(Pipeline, GenerateTrainResumeEvaluateInfer) {
   EXPECT_NE(other_groups.output.find("scene 77 image 0 class 2"), std::string::npos)
       << other_groups.output;
 
+  EXPECT_EQ(metrics["run"]["matching"].get<std::string>(), "bop");  // auto on BOP data.
   // Scoring the results file it wrote gives a table as well (the same objects where the model
   // found them; objects it missed count as misses in both).
-  const std::string results_out = (root / "results_eval").string();
   const RunResult scored =
       RunApp("symfm6d_eval", "--results " + eval_out + "/results.csv --dataset " + data +
-                                 " --out " + results_out + " --min-visib 0");
-  EXPECT_EQ(metrics["run"]["matching"].get<std::string>(), "bop");  // auto on BOP data.
+                                 " --out " + (root / "results_eval").string() + " --min-visib 0");
   if (CountLines(fs::path(eval_out) / "results.csv") > 1) {
     ASSERT_EQ(scored.exit_code, 0) << scored.output;
-    EXPECT_TRUE(fs::exists(fs::path(results_out) / "metrics.md"));
-    EXPECT_NE(scored.output.find("Matching of estimates to ground truth: bop"), std::string::npos)
-        << scored.output;
-    const RunResult optimistic =
-        RunApp("symfm6d_eval", "--results " + eval_out + "/results.csv --dataset " + data +
-                                   " --out " + results_out +
-                                   "_optimistic --min-visib 0 --matching "
-                                   "optimistic-lowest-error");
-    ASSERT_EQ(optimistic.exit_code, 0) << optimistic.output;
-    // The generator writes exact rotations: none was projected.
-    const nlohmann::json scored_run = ReadJson(fs::path(results_out) / "metrics.json")["run"];
-    EXPECT_GT(scored_run["gt_rotations_read"].get<int>(), 0);
-    EXPECT_EQ(scored_run["gt_rotations_projected"].get<int>(), 0);
-    EXPECT_EQ(ReadJson(fs::path(results_out + "_optimistic") / "metrics.json")["run"]["matching"]
-                  .get<std::string>(),
-              "optimistic-lowest-error");
   } else {
     // An untrained model may detect nothing: then no result names an image, a clear error.
     EXPECT_EQ(scored.exit_code, 1) << scored.output;
     EXPECT_NE(scored.output.find("no result refers to an image"), std::string::npos)
         << scored.output;
   }
+
+  // A results file with two estimates per object of test image 0: the exact pose with score 0.5
+  // and one 0.5 m away with score 0.9. Matching by score (bop) takes the far one (every object
+  // missed: AUC 0), the optimistic matching the exact one (AUC 100).
+  const std::string two_per_object = (root / "two_per_object.csv").string();
+  {
+    const nlohmann::json gt = ReadJson(fs::path(data) / "test/000000/scene_gt.json");
+    std::ofstream csv(two_per_object);
+    csv << "scene_id,im_id,obj_id,score,R,t,time\n";
+    for (const auto& record : gt["0"]) {
+      std::string R;
+      for (const auto& x : record["cam_R_m2c"]) R += (R.empty() ? "" : " ") + x.dump();
+      const auto& t = record["cam_t_m2c"];
+      const int obj = record["obj_id"].get<int>();
+      csv << "0,0," << obj << ",0.5," << R << "," << t[0].dump() << " " << t[1].dump() << " "
+          << t[2].dump() << ",-1\n";
+      csv << "0,0," << obj << ",0.9," << R << "," << t[0].get<double>() + 500 << " " << t[1].dump()
+          << " " << t[2].dump() << ",-1\n";
+    }
+  }
+  const std::string by_score = (root / "by_score").string();
+  const RunResult bop = RunApp("symfm6d_eval", "--results " + two_per_object + " --dataset " +
+                                                   data + " --out " + by_score + " --min-visib 0");
+  ASSERT_EQ(bop.exit_code, 0) << bop.output;
+  EXPECT_NE(bop.output.find("Matching of estimates to ground truth: bop"), std::string::npos)
+      << bop.output;
+  const nlohmann::json bop_metrics = ReadJson(fs::path(by_score) / "metrics.json");
+  EXPECT_GT(bop_metrics["all"]["instances"].get<int>(), 1);
+  EXPECT_EQ(bop_metrics["all"]["adds_auc"].get<double>(), 0.0);
+  EXPECT_EQ(bop_metrics["run"]["matching"].get<std::string>(), "bop");
+  // The generator writes exact rotations: none was projected.
+  EXPECT_GT(bop_metrics["run"]["gt_rotations_read"].get<int>(), 0);
+  EXPECT_EQ(bop_metrics["run"]["gt_rotations_projected"].get<int>(), 0);
+  const std::string by_error = (root / "by_error").string();
+  const RunResult optimistic =
+      RunApp("symfm6d_eval", "--results " + two_per_object + " --dataset " + data + " --out " +
+                                 by_error + " --min-visib 0 --matching optimistic-lowest-error");
+  ASSERT_EQ(optimistic.exit_code, 0) << optimistic.output;
+  const nlohmann::json optimistic_metrics = ReadJson(fs::path(by_error) / "metrics.json");
+  EXPECT_NEAR(optimistic_metrics["all"]["adds_auc"].get<double>(), 100.0, 1e-6);
+  EXPECT_EQ(optimistic_metrics["run"]["matching"].get<std::string>(), "optimistic-lowest-error");
 
   // Inference on one BOP scene writes poses and an overlay per view.
   const std::string infer_out = (root / "infer").string();
