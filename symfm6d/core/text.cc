@@ -3,6 +3,8 @@
 #include "symfm6d/core/check.h"
 
 #include <algorithm>
+#include <charconv>
+#include <cmath>
 #include <cstdio>
 
 namespace symfm6d::core {
@@ -42,6 +44,13 @@ std::vector<std::string> SplitList(const std::string& text, char separator) {
     start = end + 1;
   }
   return parts;
+}
+
+std::string Lossless(double value) {
+  if (std::isnan(value)) return "nan";
+  char buffer[64];
+  const auto result = std::to_chars(buffer, buffer + sizeof(buffer), value);
+  return std::string(buffer, result.ptr);
 }
 
 std::string FormatInt(const char* format, int value) {

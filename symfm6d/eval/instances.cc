@@ -2,6 +2,7 @@
 
 #include "symfm6d/core/check.h"
 #include "symfm6d/core/file_io.h"
+#include "symfm6d/core/text.h"
 
 #include <charconv>
 #include <cmath>
@@ -17,20 +18,6 @@ namespace {
 constexpr const char* kHeader =
     "scene_id,im_id,class_id,occurrence,symmetric,add_m,adds_m,kp_err_m,kp_err_nearest_hyp_m";
 
-std::string Number(double x) {
-  if (std::isnan(x)) return "nan";
-  if (std::isinf(x)) return x > 0 ? "inf" : "-inf";
-  char text[32];
-  std::snprintf(text, sizeof(text), "%.17g", x);
-  // The shortest of %.15g / %.16g / %.17g that reads back exactly.
-  for (int digits = 15; digits < 17; ++digits) {
-    char shorter[32];
-    std::snprintf(shorter, sizeof(shorter), "%.*g", digits, x);
-    if (std::strtod(shorter, nullptr) == x) return shorter;
-  }
-  return text;
-}
-
 }  // namespace
 
 std::string InstanceKey::ToString() const {
@@ -43,8 +30,9 @@ std::string InstancesCsv(const std::vector<InstanceRecord>& records) {
   for (const InstanceRecord& r : records) {
     text += std::to_string(r.key.scene_id) + "," + std::to_string(r.key.im_id) + "," +
             std::to_string(r.key.class_id) + "," + std::to_string(r.key.occurrence) + "," +
-            (r.symmetric ? "1" : "0") + "," + Number(r.add_m) + "," + Number(r.adds_m) + "," +
-            Number(r.kp_err_m) + "," + Number(r.kp_err_nearest_hyp_m) + "\n";
+            (r.symmetric ? "1" : "0") + "," + core::Lossless(r.add_m) + "," +
+            core::Lossless(r.adds_m) + "," + core::Lossless(r.kp_err_m) + "," +
+            core::Lossless(r.kp_err_nearest_hyp_m) + "\n";
   }
   return text;
 }

@@ -1,6 +1,7 @@
 #include "symfm6d/eval/report.h"
 
 #include "symfm6d/core/check.h"
+#include "symfm6d/core/text.h"
 
 #include <algorithm>
 #include <charconv>
@@ -17,12 +18,7 @@ using nlohmann::json;
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
-// Shortest decimal that reads back to the same double.
-std::string Lossless(double value) {
-  char buffer[64];
-  const auto result = std::to_chars(buffer, buffer + sizeof(buffer), value);
-  return std::string(buffer, result.ptr);
-}
+using core::Lossless;
 
 std::string TwoDecimals(double value) {
   char buffer[64];

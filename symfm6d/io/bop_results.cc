@@ -3,6 +3,7 @@
 #include "symfm6d/core/check.h"
 #include "symfm6d/core/file_io.h"
 #include "symfm6d/core/logging.h"
+#include "symfm6d/core/text.h"
 
 #include <cerrno>
 #include <charconv>
@@ -19,11 +20,7 @@ namespace {
 
 constexpr double kTimeTolerance = 0.001;  // inout.check_consistent_timings.
 
-std::string Lossless(double value) {
-  char buffer[64];
-  const auto result = std::to_chars(buffer, buffer + sizeof(buffer), value);
-  return std::string(buffer, result.ptr);
-}
+using core::Lossless;
 
 std::string Trim(const std::string& text) {
   const char* kSpace = " \t\r\n";

@@ -4,6 +4,10 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <cstdlib>
+#include <limits>
+
 namespace symfm6d::core {
 namespace {
 
@@ -27,6 +31,16 @@ TEST(SplitList, TrimsAndDropsEmptyParts) {
   EXPECT_EQ(SplitList(""), std::vector<std::string>{});
   EXPECT_EQ(SplitList("a,,b,"), (std::vector<std::string>{"a", "b"}));
   EXPECT_EQ(SplitList("x=1;y=2", ';'), (std::vector<std::string>{"x=1", "y=2"}));
+}
+
+TEST(Lossless, ShortestDecimalThatReadsBack) {
+  EXPECT_EQ(Lossless(0.1), "0.1");
+  EXPECT_EQ(Lossless(-3.0), "-3");
+  const double x = 0.0123456789012345678;
+  EXPECT_EQ(std::strtod(Lossless(x).c_str(), nullptr), x);
+  EXPECT_EQ(Lossless(std::numeric_limits<double>::infinity()), "inf");
+  EXPECT_EQ(Lossless(-std::numeric_limits<double>::infinity()), "-inf");
+  EXPECT_EQ(Lossless(-std::nan("")), "nan");
 }
 
 TEST(FormatInt, FillsTheNumberOfDatasetNames) {
