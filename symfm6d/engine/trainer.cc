@@ -48,6 +48,27 @@ std::vector<torch::Tensor> UniqueParameters(const torch::nn::Module& module) {
 
 namespace {
 
+// Gradient L2 norms of the three heads and of everything else (the two-stream encoder-decoder
+// and the fusion blocks), before clipping: metrics.jsonl's grad_* fields. Parameter names are
+// the reference's (models/network.cc): rgbd_seg_layer, kp_ofst_layer, ctr_ofst_layer.
+std::map<std::string, double> GradientNorms(const torch::nn::Module& module) {
+  std::map<std::string, double> squares = {
+      {"grad_seg_head", 0}, {"grad_kp_head", 0}, {"grad_ctr_head", 0}, {"grad_trunk", 0}};
+  std::set<const void*> seen;
+  for (const auto& item : module.named_parameters()) {
+    const torch::Tensor& grad = item.value().grad();
+    if (!grad.defined() || !seen.insert(item.value().unsafeGetTensorImpl()).second) continue;
+    const std::string& name = item.key();
+    const char* group = name.rfind("rgbd_seg_layer", 0) == 0   ? "grad_seg_head"
+                        : name.rfind("kp_ofst_layer", 0) == 0  ? "grad_kp_head"
+                        : name.rfind("ctr_ofst_layer", 0) == 0 ? "grad_ctr_head"
+                                                               : "grad_trunk";
+    squares[group] += grad.to(torch::kDouble).pow(2).sum().item<double>();
+  }
+  for (auto& [group, value] : squares) value = std::sqrt(value);
+  return squares;
+}
+
 // The optimiser's state as bytes (broadcast from rank 0 on resume) and back.
 std::string OptimizerBytes(torch::optim::Optimizer& optimizer) {
   torch::serialize::OutputArchive archive;
@@ -406,6 +427,8 @@ std::vector<EpochSummary> Train(models::PoseNet& model,
                       epoch, ", step ", state.step, " (seg ", seg, ", kp ", kp, ", ctr ", ctr,
                       "; over all ", world, " processes); the last good checkpoint is ", last_path);
       }
+      const std::map<std::string, double> grad_norms =
+          lead ? GradientNorms(*model) : std::map<std::string, double>();
       if (options.clip_grad_norm > 0)
         torch::nn::utils::clip_grad_norm_(UniqueParameters(*model), options.clip_grad_norm);
       const double backward_s = step_timer.ElapsedSeconds() - data_end;
@@ -430,10 +453,15 @@ std::vector<EpochSummary> Train(models::PoseNet& model,
           static_cast<double>(loss_count * global_batch) / std::max(timer.ElapsedSeconds(), 1e-9));
       bar.Update(1, postfix);
       if (lead) {
-        metrics << nlohmann::json{{"epoch", epoch}, {"step", state.step}, {"loss", loss},
-                                  {"seg", seg},     {"kp", kp},           {"ctr", ctr}}
-                       .dump()
-                << "\n";
+        nlohmann::json row = {{"epoch", epoch},
+                              {"step", state.step},
+                              {"loss", loss},
+                              {"seg", seg},
+                              {"kp", kp},
+                              {"ctr", ctr},
+                              {"lr", optimizer.param_groups()[0].options().get_lr()}};
+        for (const auto& [group, norm] : grad_norms) row[group] = norm;
+        metrics << row.dump() << "\n";
       }
     }
     bar.Finish();

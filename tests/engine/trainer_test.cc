@@ -3,8 +3,10 @@
 #include "symfm6d/core/check.h"
 
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 
 #include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <optional>
@@ -52,7 +54,18 @@ TEST(Train, RunsEpochsWritesCheckpointsAndMetrics) {
   EXPECT_TRUE(IsValidCheckpoint(options.run_dir + "/best.pt"));
   std::ifstream metrics(options.run_dir + "/metrics.jsonl");
   int lines = 0;
-  for (std::string line; std::getline(metrics, line);) ++lines;
+  for (std::string line; std::getline(metrics, line);) {
+    ++lines;
+    const nlohmann::json row = nlohmann::json::parse(line);
+    if (!row.contains("kp")) continue;
+    // Every step: the learning rate and the gradient norms of the heads and of the trunk.
+    EXPECT_DOUBLE_EQ(row["lr"].get<double>(), options.lr) << line;
+    for (const char* group : {"grad_seg_head", "grad_kp_head", "grad_ctr_head", "grad_trunk"}) {
+      ASSERT_TRUE(row.contains(group)) << line;
+      EXPECT_GT(row[group].get<double>(), 0.0) << group << ": " << line;
+      EXPECT_TRUE(std::isfinite(row[group].get<double>())) << line;
+    }
+  }
   EXPECT_EQ(lines, 4 + 2);  // 4 steps, 2 validations.
 }
 
