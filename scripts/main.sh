@@ -42,6 +42,10 @@ stamp "trained ($RUN)"
 CKPT="$RUN/best.pt"
 [ -f "$CKPT" ] || CKPT="$RUN/last.pt"
 "$BIN/symfm6d_eval" --config "$RUN/config.yaml" --checkpoint "$CKPT" --out "$OUT/eval"
+# The same poses refined by point-to-point ICP on their segmented points (eval.icp), reported
+# beside the network's own.
+"$BIN/symfm6d_eval" --config "$RUN/config.yaml" --checkpoint "$CKPT" --out "$OUT/eval_icp" \
+  --set eval.icp=true eval.overlays=0
 "$BIN/symfm6d_infer" --config "$RUN/config.yaml" --checkpoint "$CKPT" --dataset "$OUT/data" \
   --split test --scene 0 --images 0,1,2 --out "$OUT/infer"
 stamp "evaluated ($OUT/eval)"
@@ -60,8 +64,16 @@ python_free_json() {  # key path → value, with the JSON parser every Debian ha
   echo
   cat "$OUT/eval/metrics.md"
   echo
-  echo "Per group: forward $(python_free_json per_group_forward_s "$OUT/eval/metrics.json") s,"
-  echo "pose stage $(python_free_json per_object_pose_s "$OUT/eval/metrics.json") s per object."
+  printf 'Per group of 3 views: forward pass %.2f s, pose stage %.1f ms per object.\n' \
+    "$(python_free_json per_group_forward_s "$OUT/eval/metrics.json")" \
+    "$(awk "BEGIN { print 1000 * $(python_free_json per_object_pose_s "$OUT/eval/metrics.json") }")"
+  echo
+  echo "## Test metrics with ICP refinement (eval.icp: true)"
+  echo
+  cat "$OUT/eval_icp/metrics.md"
+  echo
+  printf 'Pose stage with ICP: %.1f ms per object.\n' \
+    "$(awk "BEGIN { print 1000 * $(python_free_json per_object_pose_s "$OUT/eval_icp/metrics.json") }")"
   echo
   echo "## Pictures"
   echo
