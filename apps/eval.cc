@@ -3,7 +3,7 @@
 //   symfm6d_eval --config CONFIG.yaml --checkpoint RUN/best.pt --out DIR [--split test]
 //       [--set section.key=value ...]
 //   symfm6d_eval --results FILE.csv --dataset DIR [--split test] --out DIR [--min-visib 0.1]
-//       [--matching auto|bop|ycbv|optimistic-lowest-error]
+//       [--matching auto|bop|ycbv|optimistic-lowest-error] [--model-points toolbox|samples]
 //
 // Writes DIR/metrics.md, metrics.csv, metrics.json (per class, pooled "All", mean over classes:
 // ADD-S AUC, ADD(-S) AUC, ADD-S < 2 cm, ADD(-S) < 2 cm; timings), DIR/auc.png (accuracy-threshold
@@ -52,6 +52,7 @@ struct EvalFlags {
   std::string results;
   std::string dataset;
   std::string matching = "auto";
+  std::string model_points = "toolbox";
   double min_visib = 0.1;
   bool no_progress = false;
 };
@@ -77,9 +78,11 @@ void WriteReport(const std::string& out,
   const std::string table =
       eval::MetricsMarkdown(summary, names, symmetric) +
       "\nMatching of estimates to ground truth: " + eval::MatchingName(matching) + ", " +
-      eval::MatchingDescription(matching) + ".\n";
+      eval::MatchingDescription(matching) +
+      ".\nADD / ADD-S points: " + engine::EvalPointsSummary(models) + ".\n";
   WriteFileAtomic(out + "/metrics.md", table);
   extra["matching"] = eval::MatchingName(matching);
+  extra["eval_points"] = engine::EvalPointsSummary(models);
   WriteFileAtomic(out + "/metrics.csv", eval::MetricsCsv(summary, names, symmetric));
   nlohmann::json json = eval::MetricsJson(summary, names, symmetric);
   json["run"] = extra;
@@ -243,13 +246,9 @@ void RunResultsEval(const EvalFlags& flags) {
   const std::vector<io::BopResult> results =
       io::ReadBopResultsCsv(flags.results, &result_rotations);
   data::ObjectModelOptions model_options;
+  model_options.eval_points = data::ParseEvalPoints(flags.model_points, "--model-points");
   const data::ObjectModels models = data::LoadBopObjectModels(flags.dataset, model_options);
-  std::map<int, std::unique_ptr<eval::AddSEvaluator>> adds;
-  std::map<int, const eval::AddSEvaluator*> evaluators;
-  for (const auto& [id, m] : models) {
-    adds[id] = std::make_unique<eval::AddSEvaluator>(m.model_points);
-    evaluators[id] = adds[id].get();
-  }
+  const engine::ClassErrorEvaluators evaluators(models);
   std::map<std::pair<int, int>, std::vector<const io::BopResult*>> by_image;
   for (const io::BopResult& r : results) by_image[{r.scene_id, r.im_id}].push_back(&r);
 
@@ -278,7 +277,7 @@ void RunResultsEval(const EvalFlags& flags) {
         gts.push_back({gt.obj_id, gt.cam_from_obj});
       }
       const std::vector<eval::InstanceMatch> matches =
-          eval::MatchImage(gts, candidates, evaluators, matching);
+          eval::MatchImage(gts, candidates, evaluators.by_class, matching);
       for (size_t g = 0; g < gts.size(); ++g) {
         if (matches[g].index >= 0) ++matched;
         instances.push_back({gts[g].class_id, matches[g].add, matches[g].adds});
@@ -333,6 +332,10 @@ int main(int argc, char** argv) {
   app.add_option("--matching", flags.matching,
                  "--results: estimates to ground truth: bop (bop_toolkit), ycbv (the "
                  "best-scoring per class), optimistic-lowest-error; auto: bop")
+      ->capture_default_str();
+  app.add_option("--model-points", flags.model_points,
+                 "--results: the points ADD / ADD-S average over: toolbox (bop_toolkit: the "
+                 "vertices of models_eval/, else models/) or samples (2,000 surface samples)")
       ->capture_default_str();
   app.add_flag("--no-progress", flags.no_progress, "no progress bars");
   return RunApp(&app, argc, argv, [&] {

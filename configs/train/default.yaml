@@ -90,6 +90,9 @@ eval:
                               # object), ycbv (the best-scoring per class), optimistic-lowest-error
                               # (the lowest error whatever the score), auto (ycbv for data.format
                               # ycbv, else bop)
+  model_points: toolbox       # the points ADD / ADD-S average over: toolbox (bop_toolkit: the vertices
+                              # of models_eval/, else of models/; YCB-Video: all of points.xyz) |
+                              # samples (2,000 surface samples; faster on dense meshes)
   instances_file: ""          # symfm6d_eval: score exactly the objects listed in this instances.csv
                               # (another evaluation's; a miss is an infinite error): the common
                               # list of paired comparisons; empty: min_object_points decides

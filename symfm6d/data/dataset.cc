@@ -37,6 +37,17 @@ void ObjectModelOptions::Check() const {
                 continuous_steps);
 }
 
+const char* EvalPointsName(EvalPoints points) {
+  return points == EvalPoints::kToolbox ? "toolbox" : "samples";
+}
+
+EvalPoints ParseEvalPoints(const std::string& name, const std::string& what) {
+  if (name == "toolbox") return EvalPoints::kToolbox;
+  if (name == "samples") return EvalPoints::kSamples;
+  SYMFM6D_THROW(what, " must be toolbox (the toolboxes' point sets) or samples (the ",
+                "surface samples), got '", name, "'");
+}
+
 void CameraNoiseOptions::Check() const {
   SYMFM6D_CHECK(std::isfinite(rotation_deg) && rotation_deg >= 0,
                 "CameraNoiseOptions.rotation_deg must be finite and >= 0, got ", rotation_deg);
@@ -73,20 +84,35 @@ ObjectModels LoadBopObjectModels(const std::string& dataset_dir,
                 "' does not exist");
   const std::map<int, geometry::BopModelInfo> infos =
       geometry::ReadBopModelsInfo(info_path.string());
+  // Optional names of the objects (symfm6d_generate writes them; BOP datasets have none).
+  std::map<int, std::string> names;
+  const fs::path names_path = models_dir / "models_names.json";
+  if (fs::is_regular_file(names_path, error)) {
+    const std::vector<unsigned char> bytes = io::ReadFileBytes(names_path.string());
+    try {
+      const json root = json::parse(bytes.begin(), bytes.end());
+      SYMFM6D_CHECK(root.is_object(), "is not a JSON object");
+      for (const auto& [key, value] : root.items())
+        names[std::stoi(key)] = value.get<std::string>();
+    } catch (const std::exception& e) {
+      SYMFM6D_THROW("object names file '", names_path.string(),
+                    "' must map obj_ids to names ({\"1\": \"002_master_chef_can\"}): ", e.what());
+    }
+  }
   ObjectModels models;
   for (const auto& [obj_id, info] : infos) {
     ObjectModel model;
     model.class_id = obj_id;
-    model.name = "obj_" + io::BopId(obj_id);
-    const fs::path ply = models_dir / (model.name + ".ply");
+    const std::string file_name = "obj_" + io::BopId(obj_id);
+    model.name = names.count(obj_id) > 0 ? names.at(obj_id) : file_name;
+    const fs::path ply = models_dir / (file_name + ".ply");
     SYMFM6D_CHECK(fs::is_regular_file(ply, error), "model file '", ply.string(), "' (obj_id ",
                   obj_id, " of '", info_path.string(), "') does not exist");
     const mesh::Mesh mesh = mesh::ReadBopPly(ply.string());
     const uint64_t seed = core::DeriveSeed(options.seed, static_cast<uint64_t>(obj_id));
     const mesh::BoundingBox box = mesh::ComputeBoundingBox(mesh);
     const fs::path kps_path =
-        models_dir / "kps" /
-        (model.name + "_" + std::to_string(options.num_keypoints) + "_kps.txt");
+        models_dir / "kps" / (file_name + "_" + std::to_string(options.num_keypoints) + "_kps.txt");
     if (fs::is_regular_file(kps_path, error)) {
       model.keypoints_in_obj = mesh::ReadPointsTxt(kps_path.string());
       SYMFM6D_CHECK(model.keypoints_in_obj.cols() == options.num_keypoints, "keypoint file '",
@@ -101,6 +127,18 @@ ObjectModels LoadBopObjectModels(const std::string& dataset_dir,
     model.hypotheses = geometry::SymmetryHypotheses(info.symmetry, options.continuous_steps);
     model.model_points =
         mesh::SampleSurface(mesh, options.num_model_points, core::DeriveSeed(seed, 1)).points;
+    if (options.eval_points == EvalPoints::kSamples) {
+      model.eval_points = model.model_points;
+      model.eval_points_source = "surface samples";
+    } else if (const fs::path eval_ply =
+                   fs::path(dataset_dir) / "models_eval" / (file_name + ".ply");
+               fs::is_regular_file(eval_ply, error)) {
+      model.eval_points = mesh::ReadBopPly(eval_ply.string()).vertices;
+      model.eval_points_source = "models_eval vertices";
+    } else {
+      model.eval_points = mesh.vertices;
+      model.eval_points_source = "model vertices";
+    }
     model.radius_m = 0.5 * box.size().norm();
     model.diameter_m = info.diameter_mm > 0 ? info.diameter_mm / 1000.0 : mesh::Diameter(mesh);
     models.emplace(obj_id, std::move(model));

@@ -29,30 +29,52 @@ class FrameSource;
 /// What training, pose fitting and scoring need of one object class.
 struct ObjectModel {
   int class_id = 0;  ///< BOP obj_id.
-  std::string name;  ///< "obj_000001" (or the name of the reference's keypoint files).
+  /// BOP: the name in models/models_names.json, else "obj_000001"; YCB-Video and MV-YCB: the
+  /// class name (that of the reference's keypoint files).
+  std::string name;
   Eigen::Matrix3Xd keypoints_in_obj;                        ///< 3×K, metres.
   Eigen::Vector3d centre_in_obj = Eigen::Vector3d::Zero();  ///< Bounding-box centre.
   geometry::ObjectSymmetry symmetry;          ///< From models_info.json (empty: none).
   std::vector<geometry::Rigid3d> hypotheses;  ///< geometry::SymmetryHypotheses, identity first.
-  Eigen::Matrix3Xd model_points;              ///< 3×P surface samples for ADD / ADD-S, metres.
+  Eigen::Matrix3Xd model_points;  ///< 3×P surface samples, metres (ICP, overlays, checks).
+  /// 3×E points that ADD and ADD-S average over, metres (ObjectModelOptions::eval_points).
+  Eigen::Matrix3Xd eval_points;
+  std::string eval_points_source;  ///< Where eval_points come from, e.g. "models_eval vertices".
   double diameter_m = 0;
   double radius_m = 0;  ///< Half the bounding-box diagonal (the pose stage's centre filter).
   bool symmetric() const { return !symmetry.empty(); }
 };
 using ObjectModels = std::map<int, ObjectModel>;
 
+/// The points ADD and ADD-S average over.
+enum class EvalPoints {
+  /// The field's toolboxes: bop_toolkit's vertices of models_eval/obj_*.ply (the vertices of
+  /// models/obj_*.ply when there is no models_eval), the YCB-Video toolbox's every point of
+  /// models/{name}/points.xyz.
+  kToolbox,
+  /// model_points: num_model_points surface samples (BOP), or as many of points.xyz's points.
+  kSamples,
+};
+/// "toolbox" / "samples"; the parse throws naming `what` and the valid names.
+const char* EvalPointsName(EvalPoints points);
+EvalPoints ParseEvalPoints(const std::string& name, const std::string& what);
+
 struct ObjectModelOptions {
   int num_keypoints = 8;
-  int num_model_points = 2000;  ///< Surface samples kept for ADD / ADD-S.
-  int continuous_steps = 16;    ///< Hypotheses per continuous axis (the reference's 16).
-  uint64_t seed = 0;            ///< Surface sampling and FPS.
+  int num_model_points = 2000;  ///< Surface samples of model_points.
+  EvalPoints eval_points = EvalPoints::kToolbox;
+  int continuous_steps = 16;  ///< Hypotheses per continuous axis (the reference's 16).
+  uint64_t seed = 0;          ///< Surface sampling and FPS.
   void Check() const;
 };
 
 /// Reads DATASET/models/models_info.json and every obj_{id:06d}.ply it lists (mm → m).
-/// Keypoints: DATASET/models/kps/obj_{id:06d}_{K}_kps.txt when present (written by
-/// symfm6d_objects), otherwise FPS on the surface (mesh::FpsKeypoints, deterministic).
-/// Throws naming the file on a missing or malformed model.
+/// Names from DATASET/models/models_names.json when present ({"1": "name"}, written by
+/// symfm6d_generate). eval_points (kToolbox): the vertices of DATASET/models_eval/obj_{id:06d}.ply
+/// when that file exists, else the vertices of the model itself. Keypoints:
+/// DATASET/models/kps/obj_{id:06d}_{K}_kps.txt when present (written by symfm6d_objects), otherwise
+/// FPS on the surface (mesh::FpsKeypoints, deterministic). Throws naming the file on a missing or
+/// malformed model.
 ObjectModels LoadBopObjectModels(const std::string& dataset_dir,
                                  const ObjectModelOptions& options = {});
 

@@ -429,7 +429,7 @@ ObjectModels LoadYcbStyleObjectModels(io::DatasetFormat format,
       model.symmetry = short_sym->second;
     }
     model.hypotheses = geometry::SymmetryHypotheses(model.symmetry, options.continuous_steps);
-    // A deterministic subset of the points for ADD / ADD-S.
+    // A deterministic subset of the points for ICP and drawing.
     if (points.cols() > options.num_model_points) {
       std::vector<Eigen::Index> order(static_cast<size_t>(points.cols()));
       for (size_t i = 0; i < order.size(); ++i) order[i] = static_cast<Eigen::Index>(i);
@@ -441,6 +441,13 @@ ObjectModels LoadYcbStyleObjectModels(io::DatasetFormat format,
       }
     } else {
       model.model_points = points;
+    }
+    if (options.eval_points == EvalPoints::kSamples) {
+      model.eval_points = model.model_points;
+      model.eval_points_source = "a subset of points.xyz";
+    } else {
+      model.eval_points = points;  // The YCB-Video toolbox averages over every point.
+      model.eval_points_source = "points.xyz, all points";
     }
     model.radius_m = 0.5 * box.size().norm();
     if (model.diameter_m <= 0) model.diameter_m = mesh::Diameter(points);

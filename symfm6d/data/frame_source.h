@@ -87,7 +87,8 @@ bool SplitExists(io::DatasetFormat format,
 /// Object models of the YCB-Video or MV-YCB layout:
 ///   classes   ycbv: dataset_config/classes.txt or image_sets/classes.txt;
 ///             mvycb: dataset_config/classes_with_numbers.txt (class id = line number);
-///   points    models/{name}/points.xyz (metres; classes without one are skipped);
+///   points    models/{name}/points.xyz (metres; classes without one are skipped); eval_points
+///             (kToolbox) are all of them, model_points at most num_model_points of them;
 ///   keypoints ycbv: dataset_config/ycb_kps/ or ycb_kps/{name}_{K}_kps.txt; mvycb:
 ///             obj_kps/{short name}_{K}_kps.txt; else FPS on the points (deterministic);
 ///   centre    the matching {name}_corners.txt (mean of the corners), else the points' box centre;

@@ -32,6 +32,31 @@ std::vector<int> SymmetricClassIds(const data::ObjectModels& models) {
   return ids;
 }
 
+ClassErrorEvaluators::ClassErrorEvaluators(const data::ObjectModels& models) {
+  for (const auto& [id, m] : models) {
+    SYMFM6D_CHECK(m.eval_points.cols() > 0, "object ", id, " (", m.name,
+                  ") has no points to compute ADD / ADD-S on");
+    owned[id] = std::make_unique<eval::AddSEvaluator>(m.eval_points);
+    by_class[id] = owned[id].get();
+  }
+}
+
+std::string EvalPointsSummary(const data::ObjectModels& models) {
+  std::map<std::string, std::vector<std::string>> by_source;
+  for (const auto& [id, m] : models) {
+    by_source[m.eval_points_source].push_back(std::to_string(id) + ": " +
+                                              std::to_string(m.eval_points.cols()));
+  }
+  std::string text;
+  for (const auto& [source, counts] : by_source) {
+    if (!text.empty()) text += "; ";
+    text += source + " (points per class, ";
+    for (size_t i = 0; i < counts.size(); ++i) text += (i > 0 ? ", " : "") + counts[i];
+    text += ")";
+  }
+  return text;
+}
+
 EvaluationResult Evaluate(models::PoseNet& model,
                           std::shared_ptr<const data::MultiViewDataset> dataset,
                           const EvaluateOptions& options,
@@ -42,12 +67,7 @@ EvaluationResult Evaluate(models::PoseNet& model,
   const bool was_training = model->is_training();
   model->eval();
   const std::map<int, ClassModel> classes = ClassModels(dataset->models());
-  std::map<int, std::unique_ptr<eval::AddSEvaluator>> adds;
-  std::map<int, const eval::AddSEvaluator*> evaluators;
-  for (const auto& [id, m] : dataset->models()) {
-    adds[id] = std::make_unique<eval::AddSEvaluator>(m.model_points);
-    evaluators[id] = adds[id].get();
-  }
+  const ClassErrorEvaluators evaluators(dataset->models());
 
   int64_t n = dataset->size();
   if (options.config.max_samples >= 0) n = std::min<int64_t>(n, options.config.max_samples);
@@ -109,7 +129,7 @@ EvaluationResult Evaluate(models::PoseNet& model,
       const eval::InstanceKey key{loaded.group.scene_id, loaded.group.image_ids[0], gt.class_id,
                                   occurrences[gt.class_id]++};
       const int64_t count = labelled.count(gt.class_id) ? labelled[gt.class_id] : 0;
-      if (adds.count(gt.class_id) == 0) continue;
+      if (evaluators.by_class.count(gt.class_id) == 0) continue;
       if (options.instances != nullptr) {
         if (options.instances->count(key) == 0) continue;
         ++listed_found;
@@ -125,7 +145,7 @@ EvaluationResult Evaluate(models::PoseNet& model,
       gts.push_back({gt.class_id, gt.cam0_from_obj});
     }
     const std::vector<eval::InstanceMatch> matches =
-        eval::MatchImage(gts, candidates, evaluators, options.matching);
+        eval::MatchImage(gts, candidates, evaluators.by_class, options.matching);
     for (size_t g = 0; g < gts.size(); ++g) {
       ObjectResult& object = sample.objects[g];
       if (matches[g].index >= 0)

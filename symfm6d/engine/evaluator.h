@@ -28,6 +28,20 @@ std::map<int, ClassModel> ClassModels(const data::ObjectModels& models);
 /// The symmetric classes of `models` (ADD-S in ADD(-S)).
 std::vector<int> SymmetricClassIds(const data::ObjectModels& models);
 
+/// One ADD-S evaluator (a k-d tree) per class over its eval_points, and the per-class view of
+/// them that eval::MatchImage takes. Not copyable: `by_class` points into `owned`.
+struct ClassErrorEvaluators {
+  explicit ClassErrorEvaluators(const data::ObjectModels& models);
+  ClassErrorEvaluators(const ClassErrorEvaluators&) = delete;
+  ClassErrorEvaluators& operator=(const ClassErrorEvaluators&) = delete;
+  std::map<int, std::unique_ptr<eval::AddSEvaluator>> owned;
+  std::map<int, const eval::AddSEvaluator*> by_class;
+};
+
+/// What ADD / ADD-S were averaged over, for reports: {"source": ..., "points": {class: count}}
+/// when every class has the same source, e.g. "models_eval vertices".
+std::string EvalPointsSummary(const data::ObjectModels& models);
+
 /// One scored ground-truth object of a sample.
 struct ObjectResult {
   eval::InstanceKey key;  ///< Names the object in every evaluation of the same groups.

@@ -178,6 +178,12 @@ const std::vector<Key>& KeyTable() {
       SYMFM6D_KEY("eval.max_samples", int, eval.max_samples),
       SYMFM6D_KEY("eval.overlays", int, eval.overlays),
       SYMFM6D_KEY("eval.matching", std::string, eval.matching),
+      {"eval.model_points",
+       [](const N& v, C& c, const X& x) {
+         c.data.objects.eval_points = data::ParseEvalPoints(
+             As<std::string>(v, "eval.model_points", x.source), x.source + ": eval.model_points");
+       },
+       [](const C& c) { return N(std::string(data::EvalPointsName(c.data.objects.eval_points))); }},
       SYMFM6D_KEY("eval.instances_file", std::string, eval.instances_file),
   };
 #undef SYMFM6D_KEY

@@ -5,7 +5,9 @@
 #include "symfm6d/geometry/synthetic.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
+#include <map>
 #include <random>
 
 namespace symfm6d::mesh {
@@ -245,6 +247,58 @@ Mesh CompactVertices(const Mesh& mesh) {
     if (mesh.has_uvs()) out.uvs.col(i) = mesh.uvs.col(order[i]);
   }
   out.texture = mesh.texture;
+  return out;
+}
+
+Mesh SubdivideLongEdges(const Mesh& mesh, double max_edge_m) {
+  mesh.Check("SubdivideLongEdges");
+  SYMFM6D_CHECK(max_edge_m > 0 && std::isfinite(max_edge_m),
+                "SubdivideLongEdges: max_edge_m must be positive, got ", max_edge_m);
+  std::map<std::array<double, 3>, int> index_of;
+  std::vector<Eigen::Vector3d> vertices;
+  std::vector<Eigen::Vector3i> faces;
+  auto vertex = [&](const Eigen::Vector3d& p) {
+    const auto [it, inserted] = index_of.emplace(std::array<double, 3>{p.x(), p.y(), p.z()},
+                                                 static_cast<int>(vertices.size()));
+    if (inserted) vertices.push_back(p);
+    return it->second;
+  };
+  // Triangles still to split, as corner positions.
+  std::vector<std::array<Eigen::Vector3d, 3>> stack;
+  for (int f = 0; f < mesh.num_faces(); ++f) {
+    stack.push_back({mesh.vertices.col(mesh.faces(0, f)), mesh.vertices.col(mesh.faces(1, f)),
+                     mesh.vertices.col(mesh.faces(2, f))});
+    while (!stack.empty()) {
+      const std::array<Eigen::Vector3d, 3> t = stack.back();
+      stack.pop_back();
+      // Edge k runs from corner k to corner k + 1.
+      int longest = 0;
+      double longest_length = 0;
+      for (int k = 0; k < 3; ++k) {
+        const double length = (t[(k + 1) % 3] - t[k]).norm();
+        if (length > longest_length) {
+          longest_length = length;
+          longest = k;
+        }
+      }
+      if (longest_length <= max_edge_m) {
+        faces.emplace_back(vertex(t[0]), vertex(t[1]), vertex(t[2]));
+        continue;
+      }
+      const Eigen::Vector3d& a = t[longest];
+      const Eigen::Vector3d& b = t[(longest + 1) % 3];
+      const Eigen::Vector3d& c = t[(longest + 2) % 3];
+      const Eigen::Vector3d mid = 0.5 * (a + b);
+      stack.push_back({a, mid, c});  // Both halves keep the orientation of the face.
+      stack.push_back({mid, b, c});
+    }
+  }
+  Mesh out;
+  out.vertices.resize(3, static_cast<Eigen::Index>(vertices.size()));
+  for (size_t i = 0; i < vertices.size(); ++i)
+    out.vertices.col(static_cast<Eigen::Index>(i)) = vertices[i];
+  out.faces.resize(3, static_cast<Eigen::Index>(faces.size()));
+  for (size_t f = 0; f < faces.size(); ++f) out.faces.col(static_cast<Eigen::Index>(f)) = faces[f];
   return out;
 }
 

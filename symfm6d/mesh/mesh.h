@@ -101,6 +101,14 @@ Eigen::Vector3d SampleTexture(const cv::Mat& texture, double u, double v);
 /// WriteMesh / ReadMesh with identical vertex indices.
 Mesh CompactVertices(const Mesh& mesh);
 
+/// The same surface with no edge longer than `max_edge_m` (> 0): every face is split at the
+/// midpoint of its longest edge until its edges are short enough, and vertices at the same
+/// position are merged. Faces are split independently of their neighbours, so the result can
+/// have T-junctions; it is meant for its vertices, a point set that covers the surface with gaps
+/// below max_edge_m (like BOP's models_eval; denser on thin faces, whose splits stay thin).
+/// Positions only: no normals, UVs or texture.
+Mesh SubdivideLongEdges(const Mesh& mesh, double max_edge_m);
+
 /// Applies obj_new_from_obj = (rotation, translation) to the vertices and rotates the normals.
 void TransformMesh(Mesh& mesh, const Eigen::Matrix3d& rotation, const Eigen::Vector3d& translation);
 

@@ -114,16 +114,23 @@ int RemoveStaleSceneTemporaries(const std::string& dataset_dir, const std::strin
 
 void WriteBopModels(const std::string& dataset_dir, const std::vector<CatalogueObject>& catalogue) {
   const fs::path models = fs::path(dataset_dir) / "models";
+  const fs::path models_eval = fs::path(dataset_dir) / "models_eval";
   fs::create_directories(models);
+  fs::create_directories(models_eval);
   std::map<int, geometry::BopModelInfo> infos;
+  json names = json::object();
   for (const CatalogueObject& object : catalogue) {
     SYMFM6D_CHECK(infos.count(object.obj_id) == 0, "WriteBopModels: obj_id ", object.obj_id,
                   " appears twice in the catalogue");
-    mesh::WriteBopPly(object.mesh,
-                      (models / ("obj_" + io::BopId(object.obj_id) + ".ply")).string());
+    const std::string file = "obj_" + io::BopId(object.obj_id) + ".ply";
+    mesh::WriteBopPly(object.mesh, (models / file).string());
+    mesh::WriteBopPly(mesh::SubdivideLongEdges(object.mesh, kModelsEvalMaxEdgeM),
+                      (models_eval / file).string());
     infos[object.obj_id] = mesh::ComputeBopModelInfo(object.mesh, object.symmetry);
+    names[std::to_string(object.obj_id)] = object.name;
   }
   mesh::WriteBopModelsInfo((models / "models_info.json").string(), infos);
+  mesh::WriteFileAtomic((models / "models_names.json").string(), names.dump(2) + "\n");
 }
 
 void WriteBopCameraJson(const std::string& dataset_dir,

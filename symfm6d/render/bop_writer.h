@@ -45,7 +45,14 @@ bool BopSceneExists(const std::string& dataset_dir, const std::string& split, in
 /// Removes DATASET/{split}/.*.tmp folders left by an interrupted run; returns how many.
 int RemoveStaleSceneTemporaries(const std::string& dataset_dir, const std::string& split);
 
-/// Writes DATASET/models/ (every catalogue object, atomically per file) and models_info.json.
+/// The longest edge of the models_eval meshes, metres (BOP's models_eval are resampled meshes
+/// whose vertices ADD / ADD-S average over).
+inline constexpr double kModelsEvalMaxEdgeM = 0.005;
+
+/// Writes DATASET/models/ (every catalogue object, atomically per file) with models_info.json and
+/// models_names.json ({"obj_id": "name"}: the names reports print, beyond BOP's format), and
+/// DATASET/models_eval/: the same surfaces with no edge longer than kModelsEvalMaxEdgeM
+/// (mesh::SubdivideLongEdges), untextured.
 void WriteBopModels(const std::string& dataset_dir, const std::vector<CatalogueObject>& catalogue);
 
 /// Writes DATASET/camera.json for `camera`.

@@ -74,6 +74,9 @@ TEST(Layouts, YcbVideoGenerateCheckTrainEvaluate) {
   EXPECT_EQ(metrics["run"]["split"], "test");
   EXPECT_EQ(metrics["run"]["groups"], 1);
   EXPECT_EQ(metrics["run"]["matching"], "ycbv");  // eval.matching auto on YCB-Video data.
+  EXPECT_EQ(metrics["run"]["eval_points"].get<std::string>().rfind("points.xyz, all points (", 0),
+            0u)
+      << metrics["run"].dump();
   ASSERT_FALSE(metrics["classes"].empty()) << metrics.dump();
   EXPECT_GT(metrics["all"]["instances"].get<int>(), 0);
   for (const auto& row : metrics["classes"]) {

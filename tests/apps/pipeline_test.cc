@@ -202,6 +202,9 @@ TEST(Pipeline, GenerateTrainResumeEvaluateInfer) {
       << other_groups.output;
 
   EXPECT_EQ(metrics["run"]["matching"].get<std::string>(), "bop");  // auto on BOP data.
+  // ADD / ADD-S over the vertices of the models_eval meshes the generator wrote.
+  EXPECT_EQ(metrics["run"]["eval_points"].get<std::string>().rfind("models_eval vertices (", 0), 0u)
+      << metrics["run"].dump();
   // Scoring the results file it wrote gives a table as well (the same objects where the model
   // found them; objects it missed count as misses in both).
   const RunResult scored =

@@ -3,9 +3,11 @@
 #include "symfm6d/core/check.h"
 #include "symfm6d/core/random.h"
 #include "symfm6d/data/loader.h"
+#include "symfm6d/eval/pose_error.h"
 #include "symfm6d/io/bop.h"
 #include "symfm6d/mesh/builtin_objects.h"
 #include "symfm6d/mesh/keypoints.h"
+#include "symfm6d/mesh/mesh_io.h"
 #include "symfm6d/render/bop_writer.h"
 #include "symfm6d/render/generator.h"
 #include "symfm6d/render/scene.h"
@@ -130,7 +132,7 @@ TEST_F(DatasetTest, LoadsObjectModels) {
     ASSERT_EQ(models_->count(id), 1u) << id;
     const ObjectModel& model = models_->at(id);
     EXPECT_EQ(model.class_id, id);
-    EXPECT_EQ(model.name, "obj_" + io::BopId(id));
+    EXPECT_EQ(model.name, mesh::BuiltinObjectById(id).name);  // From models_names.json.
     EXPECT_EQ(model.keypoints_in_obj.cols(), 8);
     EXPECT_EQ(model.model_points.cols(), 500);
     EXPECT_GT(model.diameter_m, 0.01);
@@ -158,6 +160,14 @@ TEST_F(DatasetTest, LoadsObjectModels) {
   EXPECT_TRUE(again.at(19).keypoints_in_obj.isApprox(models_->at(19).keypoints_in_obj));
 }
 
+TEST_F(DatasetTest, ObjectsWithoutNamesAreNamedByTheirFiles) {
+  const std::string copy = CopyDataset("names");
+  fs::remove(copy + "/models/models_names.json");
+  EXPECT_EQ(LoadBopObjectModels(copy).at(13).name, "obj_000013");
+  WriteText(copy + "/models/models_names.json", "[\"bowl\"]");
+  EXPECT_ERROR_NAMING(LoadBopObjectModels(copy), "models_names.json");
+}
+
 TEST_F(DatasetTest, KeypointFilesOverrideFps) {
   const std::string copy = CopyDataset("kps");
   fs::create_directories(copy + "/models/kps");
@@ -169,6 +179,73 @@ TEST_F(DatasetTest, KeypointFilesOverrideFps) {
   EXPECT_NEAR(models.at(2).keypoints_in_obj(2, 3), -0.02, 1e-9);
   WriteText(copy + "/models/kps/obj_000002_8_kps.txt", "0 0 0\n");
   EXPECT_ERROR_NAMING(LoadBopObjectModels(copy), "obj_000002_8_kps.txt");
+}
+
+TEST_F(DatasetTest, AddAveragesOverTheToolboxPointSets) {
+  // The generator writes models_eval/, and the default point set is its vertices.
+  for (const int id : kObjectIds) {
+    const ObjectModel& model = models_->at(id);
+    const mesh::Mesh eval_mesh =
+        mesh::ReadBopPly(*dataset_ + "/models_eval/obj_" + io::BopId(id) + ".ply");
+    EXPECT_EQ(model.eval_points_source, "models_eval vertices");
+    ASSERT_EQ(model.eval_points.cols(), eval_mesh.num_vertices()) << id;
+    EXPECT_TRUE(model.eval_points.isApprox(eval_mesh.vertices)) << id;
+    EXPECT_GT(model.eval_points.cols(), model.model_points.cols()) << id;
+  }
+
+  // Object 2 becomes a mesh whose vertices crowd one corner: 2 triangles spanning the square
+  // [0, 0.1]² (z = 0), and a fan of 40 tiny triangles near the corner (0, 0).
+  const std::string copy = CopyDataset("eval_points");
+  fs::remove_all(copy + "/models_eval");
+  mesh::Mesh square;
+  std::vector<Eigen::Vector3d> v = {{0, 0, 0}, {0.1, 0, 0}, {0.1, 0.1, 0}, {0, 0.1, 0}};
+  std::vector<Eigen::Vector3i> f = {{0, 1, 2}, {0, 2, 3}};
+  for (int i = 0; i < 40; ++i) {
+    const double a = 0.5 * M_PI * i / 40, b = 0.5 * M_PI * (i + 1) / 40;
+    v.push_back({0.002 * std::cos(a), 0.002 * std::sin(a), 0});
+    v.push_back({0.002 * std::cos(b), 0.002 * std::sin(b), 0});
+    const int n = static_cast<int>(v.size());
+    f.push_back({0, n - 2, n - 1});
+  }
+  square.vertices.resize(3, static_cast<Eigen::Index>(v.size()));
+  for (size_t i = 0; i < v.size(); ++i) square.vertices.col(static_cast<Eigen::Index>(i)) = v[i];
+  square.faces.resize(3, static_cast<Eigen::Index>(f.size()));
+  for (size_t i = 0; i < f.size(); ++i) square.faces.col(static_cast<Eigen::Index>(i)) = f[i];
+  mesh::WriteBopPly(square, copy + "/models/obj_000002.ply");
+  const ObjectModels toolbox = LoadBopObjectModels(copy);
+  ObjectModelOptions sampled_options;
+  sampled_options.eval_points = EvalPoints::kSamples;
+  const ObjectModels sampled = LoadBopObjectModels(copy, sampled_options);
+  const ObjectModel& vertices = toolbox.at(2);
+  EXPECT_EQ(vertices.eval_points_source, "model vertices");
+  EXPECT_EQ(sampled.at(2).eval_points_source, "surface samples");
+  EXPECT_EQ(sampled.at(2).eval_points.cols(), 2000);
+
+  // A quarter turn about z: each point moves by sqrt(2) times its distance from the axis. Over
+  // the vertices (by hand): the square's corners give sqrt(2) * (0 + 0.1 + 0.1 sqrt(2) + 0.1),
+  // the fan's points (written once per triangle, merged on reading) 0.002 sqrt(2) each.
+  const geometry::Rigid3d gt;
+  const geometry::Rigid3d est(Eigen::AngleAxisd(0.5 * M_PI, Eigen::Vector3d::UnitZ()).matrix(),
+                              Eigen::Vector3d::Zero());
+  const int points = static_cast<int>(vertices.eval_points.cols());
+  ASSERT_EQ(points, 4 + 41);
+  const double by_hand = std::sqrt(2.0) * (0.1 + 0.1 * std::sqrt(2.0) + 0.1 + 41 * 0.002) / points;
+  EXPECT_NEAR(eval::Add(vertices.eval_points, est, gt), by_hand, 1e-7);
+  // Surface samples spread over the square: their mean distance from the axis is about 0.0765
+  // (the mean of |p| over the square), far from the vertices' 0.0106.
+  const double over_samples = eval::Add(sampled.at(2).eval_points, est, gt);
+  EXPECT_NEAR(over_samples, std::sqrt(2.0) * 0.0765, 0.005);
+  EXPECT_GT(over_samples, 5 * by_hand);
+
+  // models_eval/ wins over the model's own vertices.
+  fs::create_directories(copy + "/models_eval");
+  // Resampled with 5 mm edges, the vertices spread over the square as the samples do (the
+  // fan's 41 points are then a few per cent of them).
+  mesh::WriteBopPly(mesh::SubdivideLongEdges(square, 0.005), copy + "/models_eval/obj_000002.ply");
+  const ObjectModel resampled = LoadBopObjectModels(copy).at(2);
+  EXPECT_EQ(resampled.eval_points_source, "models_eval vertices");
+  EXPECT_GT(resampled.eval_points.cols(), 500);
+  EXPECT_NEAR(eval::Add(resampled.eval_points, est, gt), over_samples, 0.1 * over_samples);
 }
 
 TEST_F(DatasetTest, FixedGroupsAreConsecutive) {

@@ -6,6 +6,7 @@
 #include "symfm6d/core/check.h"
 #include "symfm6d/core/random.h"
 #include "symfm6d/io/mvycb.h"
+#include "symfm6d/io/ycb.h"
 #include "symfm6d/mesh/builtin_objects.h"
 #include "symfm6d/render/bop_writer.h"
 #include "symfm6d/render/generator.h"
@@ -216,6 +217,12 @@ TEST_F(FrameSourceTest, ObjectModelsAgreeAcrossLayouts) {
       EXPECT_EQ(model.symmetric(), reference.symmetric()) << id;
       EXPECT_NEAR(model.diameter_m, reference.diameter_m, 1e-6);
       EXPECT_EQ(model.model_points.cols(), 2000);
+      // ADD / ADD-S average over every point of points.xyz, as the YCB-Video toolbox does.
+      const Eigen::Matrix3Xd all = io::ReadXyzPoints(
+          (fs::path(Dir(format)) / "models" / model.name / "points.xyz").string());
+      EXPECT_EQ(model.eval_points.cols(), all.cols()) << id;
+      EXPECT_GT(model.eval_points.cols(), 2000) << id;
+      EXPECT_EQ(model.eval_points_source, "points.xyz, all points");
       // Keypoints lie on the object.
       for (int k = 0; k < 8; ++k) {
         EXPECT_LE((model.keypoints_in_obj.col(k) - model.centre_in_obj).norm(),

@@ -6,7 +6,10 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <map>
 #include <random>
+#include <set>
+#include <tuple>
 
 #include "tests/mesh/test_meshes.h"
 
@@ -67,6 +70,53 @@ TEST(Mesh, AreaNormalsOfACube) {
     EXPECT_NEAR(cube.normals.col(i).cwiseAbs().maxCoeff(), 1.0, 1e-12);
     EXPECT_GT(cube.normals.col(i).dot(cube.vertices.col(i)), 0);
   }
+}
+
+TEST(Mesh, SubdivideLongEdgesKeepsTheSurfaceWithShortEdges) {
+  const Mesh cube = testing::MakeCube(0.2);
+  const Mesh fine = SubdivideLongEdges(cube, 0.03);
+  EXPECT_NO_THROW(fine.Check());
+  EXPECT_NEAR(SurfaceArea(fine), SurfaceArea(cube), 1e-12);
+  EXPECT_FALSE(fine.has_uvs());
+  for (int f = 0; f < fine.num_faces(); ++f) {
+    for (int k = 0; k < 3; ++k) {
+      const double edge =
+          (fine.vertices.col(fine.faces(k, f)) - fine.vertices.col(fine.faces((k + 1) % 3, f)))
+              .norm();
+      EXPECT_LE(edge, 0.03 + 1e-12);
+    }
+  }
+  // Every vertex lies on the cube's surface, and the cube's corners are among them.
+  int corners = 0;
+  for (int i = 0; i < fine.num_vertices(); ++i) {
+    const Eigen::Vector3d p = fine.vertices.col(i);
+    EXPECT_NEAR(p.cwiseAbs().maxCoeff(), 0.1, 1e-12) << p.transpose();
+    if ((p.cwiseAbs().array() > 0.1 - 1e-12).all()) ++corners;
+  }
+  EXPECT_EQ(corners, 8);
+  // Positions are merged: no two vertices coincide, and the density is roughly uniform (each
+  // face of the cube gets the same number of vertices strictly inside it).
+  std::set<std::tuple<double, double, double>> unique;
+  std::map<int, int> inside;  // axis * 2 + side → vertices strictly inside that face
+  for (int i = 0; i < fine.num_vertices(); ++i) {
+    const Eigen::Vector3d p = fine.vertices.col(i);
+    unique.insert({p.x(), p.y(), p.z()});
+    int on = 0, face = -1;
+    for (int a = 0; a < 3; ++a) {
+      if (std::abs(std::abs(p[a]) - 0.1) < 1e-12) {
+        ++on;
+        face = 2 * a + (p[a] > 0 ? 1 : 0);
+      }
+    }
+    if (on == 1) ++inside[face];
+  }
+  EXPECT_EQ(unique.size(), static_cast<size_t>(fine.num_vertices()));
+  ASSERT_EQ(inside.size(), 6u);
+  for (const auto& [face, count] : inside) EXPECT_EQ(count, inside.begin()->second) << face;
+  EXPECT_GT(fine.num_vertices(), 6 * 30);
+  // Already short enough: the same faces.
+  EXPECT_EQ(SubdivideLongEdges(cube, 1.0).num_faces(), cube.num_faces());
+  EXPECT_THROW(SubdivideLongEdges(cube, 0), core::Error);
 }
 
 TEST(Mesh, DiameterExactAndLargeSets) {
