@@ -217,7 +217,8 @@ void RunInfer(const CommonFlags& common, const InferFlags& flags) {
                 " pixels with depth; nothing to estimate");
   const double preprocess_s = timer.ElapsedSeconds();
   timer.Restart();
-  const data::Batch batch = data::ToDevice(data::ToBatch(*sample), device);
+  const data::Batch batch =
+      data::ToDevice(data::ToBatch(*sample, models::InputContractOf(config.model.options)), device);
   torch::NoGradGuard no_grad;
   const models::ModelOutput out = model->forward(batch.input);
   const models::ModelOutput cpu{out.seg_logits.cpu(), out.kp_offsets.cpu(), out.ctr_offsets.cpu()};

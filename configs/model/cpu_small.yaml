@@ -11,6 +11,7 @@ randla_widths: [16, 32, 64, 128]    # layer i outputs 2*d_out[i] channels; entri
 point_features: 9
 point_rgb_scale: 0.00392156862745098  # 1/255: colours on the scale of xyz and normals (options.h)
 knn: 16
+sub_sampling: 4         # each RandLA-Net layer keeps 1/4 of its points (points per view: a multiple of 4^4)
 head_width: 64
 head_xyz: true          # offset heads also read the point coordinates (beyond the references; options.h)
 psp_dropout: 0.3

@@ -11,6 +11,7 @@ randla_widths: [32, 64, 128, 256]   # RandLA-Net d_out per layer; layer i output
 point_features: 9       # xyz (m), rgb (0..255), normal
 point_rgb_scale: 1.0    # factor on the colour features before the point stem (1: the references)
 knn: 16                 # neighbours of the RandLA and pixel->point index tensors
+sub_sampling: 4         # each RandLA-Net layer keeps 1/4 of its points (points per view: a multiple of 4^4)
 head_width: 128         # hidden channels of the segmentation / keypoint / centre heads
 head_xyz: false         # true: the offset heads also read the point coordinates (not in the references)
 psp_dropout: 0.3        # Dropout2d after the PSP module (training only)

@@ -10,6 +10,7 @@
 #include "symfm6d/geometry/symmetry.h"
 #include "symfm6d/io/bop.h"
 #include "symfm6d/io/dataset_format.h"
+#include "symfm6d/models/input_contract.h"
 #include "symfm6d/preprocess/augment.h"
 #include "symfm6d/preprocess/sample_builder.h"
 
@@ -122,6 +123,9 @@ struct DatasetOptions {
   int max_scenes = -1;         ///< Use only the first N scenes (−1: all).
   std::vector<int> scene_ids;  ///< Use only these scenes (empty: all).
   preprocess::SampleOptions sample;
+  /// The network's input contract: the loader's ToBatch checks every sample against it. Build
+  /// `sample` for it with ApplyInputContract (engine::ExperimentConfig::DatasetOptionsFor does).
+  models::InputContract contract;
   bool augment = false;  ///< Colour augmentation (training only).
   preprocess::AugmentOptions augmentation;
   CameraNoiseOptions camera_noise;

@@ -32,7 +32,7 @@ Example LoadExample(const MultiViewDataset& dataset, int64_t epoch, int64_t inde
       return example;
     }
     auto shared = std::make_shared<const LoadedSample>(std::move(*sample));
-    example.batch = ToBatch(shared->sample);
+    example.batch = ToBatch(shared->sample, dataset.options().contract);
     example.sample = std::move(shared);
   } catch (const std::exception& e) {
     // core::Error from the readers; OpenCV's exceptions from a damaged image as well.

@@ -20,7 +20,7 @@ namespace symfm6d::data {
 struct Example {
   int64_t index = -1;                          ///< Dataset index within the epoch.
   std::shared_ptr<const LoadedSample> sample;  ///< Null when the sample was unusable.
-  std::optional<Batch> batch;                  ///< ToBatch(sample->sample).
+  std::optional<Batch> batch;                  ///< ToBatch(sample->sample, the dataset's contract).
   std::string error;  ///< Why the sample is unusable (a core::Error's message, or too few points).
   bool ok() const { return batch.has_value(); }
 };

@@ -4,19 +4,34 @@
 #include "symfm6d/tensor/tensor.h"
 
 #include <algorithm>
+#include <string>
 
 namespace symfm6d::data {
 namespace {
 
-torch::Tensor IndexTensor(const std::vector<int64_t>& values, std::vector<int64_t> shape) {
+// `values` as an int64 tensor of `shape`; a size that is not the shape's throws naming the
+// tensor, before anything is read.
+torch::Tensor IndexTensor(const std::vector<int64_t>& values,
+                          std::vector<int64_t> shape,
+                          const std::string& name) {
+  int64_t count = 1;
+  for (const int64_t d : shape) count *= d;
+  SYMFM6D_CHECK(static_cast<int64_t>(values.size()) == count, "ToBatch: ", name, " holds ",
+                values.size(), " indices, the network's input contract needs ",
+                tensor::ShapeString(shape), " = ", count,
+                " (was the sample built with other knn / sub_sampling than the model's? "
+                "data::ApplyInputContract)");
   return torch::from_blob(const_cast<int64_t*>(values.data()), shape, torch::kInt64).clone();
 }
 
-// [V, rows, k] from one index array per view.
-torch::Tensor StackViews(const std::vector<std::vector<int64_t>>& per_view, int64_t k) {
+// [V, rows, k] from one index array per view of `rows` x k each.
+torch::Tensor StackViews(const std::vector<std::vector<int64_t>>& per_view,
+                         int64_t rows,
+                         int64_t k,
+                         const std::string& name) {
   std::vector<torch::Tensor> views;
-  for (const std::vector<int64_t>& v : per_view) {
-    views.push_back(IndexTensor(v, {static_cast<int64_t>(v.size()) / k, k}));
+  for (size_t v = 0; v < per_view.size(); ++v) {
+    views.push_back(IndexTensor(per_view[v], {rows, k}, name + " view " + std::to_string(v)));
   }
   return torch::stack(views);
 }
@@ -39,11 +54,38 @@ void CheckSame(const torch::Tensor& a, const torch::Tensor& b, const char* name)
 
 }  // namespace
 
-Batch ToBatch(const preprocess::Sample& sample) {
+void ApplyInputContract(const models::InputContract& contract, preprocess::SampleOptions& options) {
+  contract.Check();
+  options.pyramid.num_layers = models::InputContract::kLayers;
+  options.pyramid.knn = static_cast<int>(contract.knn);
+  options.pyramid.sub_sampling = static_cast<int>(contract.sub_sampling);
+  options.fusion.pixels_per_point = static_cast<int>(contract.knn);
+  options.fusion.encoder_strides.assign(contract.encoder_strides.begin(),
+                                        contract.encoder_strides.end());
+  options.fusion.decoder_strides.assign(contract.decoder_strides.begin(),
+                                        contract.decoder_strides.end());
+}
+
+Batch ToBatch(const preprocess::Sample& sample, const models::InputContract& contract) {
   const int64_t views = sample.num_views, n = sample.points_per_view, total = views * n;
-  const int64_t k = 16;
+  const int64_t k = contract.knn, sub = contract.sub_sampling;
+  constexpr int kLayers = models::InputContract::kLayers;
   SYMFM6D_CHECK(views >= 1 && static_cast<int64_t>(sample.rgb.size()) == views,
                 "ToBatch: ", sample.rgb.size(), " images for ", views, " views");
+  SYMFM6D_CHECK(
+      sample.features.rows() == contract.point_features && sample.features.cols() == total,
+      "ToBatch: the sample has ", sample.features.rows(), "x", sample.features.cols(),
+      " point features, the network's input contract needs ", contract.point_features, "x", total);
+  const preprocess::PointPyramid& p = sample.pyramid;
+  SYMFM6D_CHECK(p.xyz.size() == kLayers && p.neighbours.size() == kLayers &&
+                    p.pool.size() == kLayers && p.upsample.size() == kLayers,
+                "ToBatch: the sample's point pyramid has ", p.xyz.size(),
+                " layers, the network's input contract needs ", kLayers);
+  SYMFM6D_CHECK(sample.fusion.encoder.size() == kLayers &&
+                    sample.fusion.decoder.size() == models::kNumUpFusions,
+                "ToBatch: the sample has ", sample.fusion.encoder.size(), " encoder and ",
+                sample.fusion.decoder.size(), " decoder fusion stages, the network needs ", kLayers,
+                " and ", models::kNumUpFusions);
   Batch batch;
   models::ModelInput& in = batch.input;
   std::vector<torch::Tensor> images;
@@ -55,23 +97,49 @@ Batch ToBatch(const preprocess::Sample& sample) {
                          .to(torch::kFloat32));
   }
   in.rgb = torch::stack(images).unsqueeze(0);
-  in.cld_rgb_nrm = RowMajor(sample.features, {1, 9, total});
-  const preprocess::PointPyramid& p = sample.pyramid;
-  for (int i = 0; i < models::kNumLayers; ++i) {
-    const int64_t rows = p.xyz[i].cols();
+  in.cld_rgb_nrm = RowMajor(sample.features, {1, contract.point_features, total});
+  int64_t rows = total;
+  for (int i = 0; i < kLayers; ++i) {
+    const std::string layer = std::to_string(i);
+    SYMFM6D_CHECK(p.xyz[i].cols() == rows && rows % (sub * views) == 0, "ToBatch: layer ", i,
+                  " of the sample's pyramid has ", p.xyz[i].cols(), " points, the contract (",
+                  views, " views, sub_sampling ", sub, ") needs ", rows,
+                  ", a multiple of sub_sampling x views");
+    const int64_t kept = rows / sub;
     in.cld_xyz[i] = Points(p.xyz[i]);
-    in.cld_nei_idx[i] = IndexTensor(p.neighbours[i], {1, rows, k});
-    in.cld_sub_idx[i] = IndexTensor(p.pool[i], {1, rows / 4, k});
-    in.cld_interp_idx[i] = IndexTensor(p.upsample[i], {1, rows, 1});
-    in.r2p_ds_nei_idx[i] = StackViews(sample.fusion.encoder[i].r2p, k).unsqueeze(0);
-    in.p2r_ds_nei_idx[i] = StackViews(sample.fusion.encoder[i].p2r, 1).unsqueeze(0);
+    in.cld_nei_idx[i] = IndexTensor(p.neighbours[i], {1, rows, k}, "cld_nei_idx" + layer);
+    in.cld_sub_idx[i] = IndexTensor(p.pool[i], {1, kept, k}, "cld_sub_idx" + layer);
+    in.cld_interp_idx[i] = IndexTensor(p.upsample[i], {1, rows, 1}, "cld_interp_idx" + layer);
+    const preprocess::StageFusionIndices& stage = sample.fusion.encoder[i];
+    SYMFM6D_CHECK(static_cast<int64_t>(stage.r2p.size()) == views &&
+                      static_cast<int64_t>(stage.p2r.size()) == views,
+                  "ToBatch: encoder fusion stage ", i, " has indices of ", stage.r2p.size(),
+                  " views for ", views);
+    in.r2p_ds_nei_idx[i] =
+        StackViews(stage.r2p, kept / views, k, "r2p_ds_nei_idx" + layer).unsqueeze(0);
+    in.p2r_ds_nei_idx[i] = StackViews(stage.p2r, static_cast<int64_t>(stage.p2r[0].size()), 1,
+                                      "p2r_ds_nei_idx" + layer)
+                               .unsqueeze(0);
+    rows = kept;
   }
   for (int j = 0; j < models::kNumUpFusions; ++j) {
-    in.r2p_up_nei_idx[j] = StackViews(sample.fusion.decoder[j].r2p, k).unsqueeze(0);
-    in.p2r_up_nei_idx[j] = StackViews(sample.fusion.decoder[j].p2r, 1).unsqueeze(0);
+    const std::string stage_name = std::to_string(j);
+    const int64_t layer_points = p.xyz[kLayers - 1 - j].cols();
+    const preprocess::StageFusionIndices& stage = sample.fusion.decoder[j];
+    SYMFM6D_CHECK(static_cast<int64_t>(stage.r2p.size()) == views &&
+                      static_cast<int64_t>(stage.p2r.size()) == views,
+                  "ToBatch: decoder fusion stage ", j, " has indices of ", stage.r2p.size(),
+                  " views for ", views);
+    in.r2p_up_nei_idx[j] =
+        StackViews(stage.r2p, layer_points / views, k, "r2p_up_nei_idx" + stage_name).unsqueeze(0);
+    in.p2r_up_nei_idx[j] = StackViews(stage.p2r, static_cast<int64_t>(stage.p2r[0].size()), 1,
+                                      "p2r_up_nei_idx" + stage_name)
+                               .unsqueeze(0);
   }
   std::vector<torch::Tensor> choose;
   for (const std::vector<int32_t>& c : sample.choose) {
+    SYMFM6D_CHECK(static_cast<int64_t>(c.size()) == n, "ToBatch: ", c.size(),
+                  " chosen pixels in a view of ", n, " points");
     choose.push_back(
         torch::from_blob(const_cast<int32_t*>(c.data()), {1, n}, torch::kInt32).to(torch::kInt64));
   }

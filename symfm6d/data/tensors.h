@@ -30,8 +30,14 @@ struct Batch {
   int64_t size() const { return input.rgb.defined() ? input.rgb.size(0) : 0; }
 };
 
-/// One sample as a batch of size 1 (CPU tensors; images as float 0..255, RGB).
-Batch ToBatch(const preprocess::Sample& sample);
+/// Sets the pyramid (layers, knn, sub_sampling) and fusion (pixels per point, strides) options
+/// of `options` from the network's input contract. Throws when the contract is invalid.
+void ApplyInputContract(const models::InputContract& contract, preprocess::SampleOptions& options);
+
+/// One sample as a batch of size 1 (CPU tensors; images as float 0..255, RGB). Every index array
+/// and the point features are checked against `contract` before they are read: a sample built
+/// with other options (knn, sub_sampling, layers, views) throws naming the tensor.
+Batch ToBatch(const preprocess::Sample& sample, const models::InputContract& contract);
 
 /// Concatenates batches along the batch axis. Every batch must have the same views, image size,
 /// points, keypoints and hypothesis slots; a mismatch throws naming the tensor and both shapes.

@@ -2,6 +2,7 @@
 
 #include "symfm6d/core/check.h"
 #include "symfm6d/core/text.h"
+#include "symfm6d/data/tensors.h"
 
 #include <fmt/format.h>
 #include <yaml-cpp/yaml.h>
@@ -201,6 +202,7 @@ YAML::Node ModelNode(const models::ModelConfig& model) {
   node["point_features"] = m.point_features();
   node["point_rgb_scale"] = m.point_rgb_scale();
   node["knn"] = m.knn();
+  node["sub_sampling"] = m.sub_sampling();
   node["head_width"] = m.head_width();
   node["head_xyz"] = m.head_xyz();
   node["psp_dropout"] = m.psp_dropout();
@@ -343,6 +345,7 @@ void ExperimentConfig::Check() const {
     SYMFM6D_CHECK(model.model != "ffb6d" || data.num_views == 1,
                   "model: ffb6d takes one view, but data.num_views is ", data.num_views,
                   "; use --set data.num_views=1 or model: symfm6d");
+    models::InputContractOf(model.options).Check();
     CheckPointsForViews(data.num_views);
     data.sample.Check();
     data.augmentation.Check();
@@ -370,10 +373,18 @@ void ExperimentConfig::Check() const {
 }
 
 void ExperimentConfig::CheckPointsForViews(int num_views) const {
-  // The point pyramid keeps 1/sub_sampling per layer; the last layer needs knn points.
-  const preprocess::PyramidOptions& pyramid = data.sample.pyramid;
-  int64_t last = static_cast<int64_t>(num_views) * data.sample.sampling.points_per_view;
-  for (int i = 1; i < pyramid.num_layers; ++i) last /= pyramid.sub_sampling;
+  // Every layer keeps 1/sub_sampling of each view's points; the last layer needs knn points.
+  const models::InputContract contract = models::InputContractOf(model.options);
+  const int64_t per_view = data.sample.sampling.points_per_view;
+  SYMFM6D_CHECK(
+      per_view % contract.PointsPerViewMultiple() == 0, "data.points_per_view = ", per_view,
+      " is not a multiple of ", contract.PointsPerViewMultiple(), " (model.sub_sampling ",
+      contract.sub_sampling, " to the power of the ", models::InputContract::kLayers,
+      " RandLA-Net layers); use --set data.points_per_view=",
+      (per_view / contract.PointsPerViewMultiple() + 1) * contract.PointsPerViewMultiple());
+  // The pyramid's last layer (cld_xyz3) is searched for knn neighbours.
+  const int64_t last = static_cast<int64_t>(num_views) * per_view /
+                       (contract.PointsPerViewMultiple() / contract.sub_sampling);
   SYMFM6D_CHECK(last >= model.options.knn(),
                 "data.points_per_view = ", data.sample.sampling.points_per_view, " with ",
                 num_views, " view(s) leaves ", last,
@@ -410,8 +421,8 @@ data::DatasetOptions ExperimentConfig::DatasetOptionsFor(const std::string& spli
   options.groups_file = training ? "" : data.groups_file;
   options.max_scenes = training ? data.max_train_scenes : data.max_val_scenes;
   options.sample = data.sample;
-  options.sample.pyramid.knn = static_cast<int>(model.options.knn());
-  options.sample.fusion.pixels_per_point = static_cast<int>(model.options.knn());
+  options.contract = models::InputContractOf(model.options);
+  data::ApplyInputContract(options.contract, options.sample);
   options.augment = training && data.augment;
   options.augmentation = data.augmentation;
   options.camera_noise = data.camera_noise;

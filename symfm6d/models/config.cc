@@ -25,9 +25,9 @@ T As(const YAML::Node& node, const std::string& key, const std::string& source) 
 }  // namespace
 
 std::vector<std::string> ModelConfigKeys() {
-  return {"model",         "n_classes",      "n_keypoints",     "resnet_depth",
-          "randla_widths", "point_features", "point_rgb_scale", "knn",
-          "head_width",    "head_xyz",       "psp_dropout",     "up_dropout"};
+  return {"model",          "n_classes",       "n_keypoints", "resnet_depth", "randla_widths",
+          "point_features", "point_rgb_scale", "knn",         "sub_sampling", "head_width",
+          "head_xyz",       "psp_dropout",     "up_dropout"};
 }
 
 ModelConfig ParseModelConfig(const std::string& yaml_text, const std::string& source) {
@@ -59,6 +59,8 @@ ModelConfig ParseModelConfig(const std::string& yaml_text, const std::string& so
       o.point_features(As<int64_t>(value, key, source));
     } else if (key == "knn") {
       o.knn(As<int64_t>(value, key, source));
+    } else if (key == "sub_sampling") {
+      o.sub_sampling(As<int64_t>(value, key, source));
     } else if (key == "point_rgb_scale") {
       o.point_rgb_scale(As<double>(value, key, source));
     } else if (key == "head_xyz") {

@@ -198,6 +198,8 @@ void ValidateModelOptions(const ModelOptions& o) {
   SYMFM6D_CHECK(o.point_features() >= 1, "ModelOptions: point_features must be >= 1, got ",
                 o.point_features());
   SYMFM6D_CHECK(o.knn() >= 1, "ModelOptions: knn must be >= 1, got ", o.knn());
+  SYMFM6D_CHECK(o.sub_sampling() >= 1, "ModelOptions: sub_sampling must be >= 1, got ",
+                o.sub_sampling());
   SYMFM6D_CHECK(o.point_rgb_scale() > 0 && std::isfinite(o.point_rgb_scale()),
                 "ModelOptions: point_rgb_scale must be > 0, got ", o.point_rgb_scale());
   SYMFM6D_CHECK(o.point_features() >= 6 || o.point_rgb_scale() == 1.0,

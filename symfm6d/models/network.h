@@ -15,6 +15,7 @@
 // view; point→pixel takes the nearest point of the fused cloud. V = 1 is FFB6D.
 #pragma once
 
+#include "symfm6d/models/input_contract.h"
 #include "symfm6d/models/layers.h"
 #include "symfm6d/models/options.h"
 
@@ -27,19 +28,12 @@
 
 namespace symfm6d::models {
 
-/// Encoder layers of the point stream (and CNN encoder stages).
-inline constexpr int kNumLayers = 4;
-/// Decoder stages with fusion.
-inline constexpr int kNumUpFusions = 3;
-/// CNN strides of the encoder stages (`ds_sr`) and of the fused decoder stages.
-inline constexpr std::array<int64_t, kNumLayers> kEncoderStrides = {4, 8, 8, 8};
-inline constexpr std::array<int64_t, kNumUpFusions> kDecoderStrides = {4, 2, 2};
-
 /// Network inputs under the reference key names: member `cld_xyz[i]` is input `cld_xyz{i}`.
-/// Notation: V views, N_v points per view, N = V·N_v, N_i = N / 4^i, n_i = N_v / 4^i,
-/// K neighbours (16), h_s·w_s the size of the stride-s pixel map. Single-view tensors may omit
-/// the V axis (FFB6D layout); the forward treats them as V = 1. Index tensors are int64 (int32
-/// is converted) and count from 0; pixel indices are row-major in their own view's map.
+/// Notation: V views, N_v points per view, N = V·N_v, N_i = N / s^i, n_i = N_v / s^i with
+/// s = sub_sampling (4), K neighbours (knn, 16), h_s·w_s the size of the stride-s pixel map.
+/// Single-view tensors may omit the V axis (FFB6D layout); the forward treats them as V = 1. Index
+/// tensors are int64 (int32 is converted) and count from 0; pixel indices are row-major in their
+/// own view's map.
 struct ModelInput {
   torch::Tensor rgb;          ///< [B, V, 3, H, W] or [B, 3, H, W], float 0..255, not normalised.
   torch::Tensor cld_rgb_nrm;  ///< [B, C_in, N] per-point features (xyz, rgb, normal).

@@ -61,6 +61,9 @@ struct ModelOptions {
   TORCH_ARG(double, point_rgb_scale) = 1.0;
   /// Neighbours per point in the RandLA and pixel→point index tensors (checked on the inputs).
   TORCH_ARG(int64_t, knn) = 16;
+  /// Each RandLA-Net layer keeps 1 / sub_sampling of its points (the input pyramid's; the
+  /// network reads the sizes from its inputs, preprocessing builds them: input_contract.h).
+  TORCH_ARG(int64_t, sub_sampling) = 4;
   /// Channels of the three hidden layers of each head.
   TORCH_ARG(int64_t, head_width) = 128;
   /// Beyond the references: the keypoint and centre heads also read every point's own

@@ -5,6 +5,9 @@
 
 #include <gtest/gtest.h>
 
+#include <string>
+#include <tuple>
+
 namespace symfm6d::data {
 namespace {
 
@@ -33,12 +36,16 @@ preprocess::ObjectTarget Object() {
   return object;
 }
 
-preprocess::Sample MakeSample(int views, uint64_t seed) {
+preprocess::Sample MakeSample(int views,
+                              uint64_t seed,
+                              const models::InputContract& contract = {},
+                              int points_per_view = 1024) {
   std::vector<preprocess::ViewInput> inputs;
   for (int v = 0; v < views; ++v)
     inputs.push_back(TopDownView({0.05 * v, 0.0}, 0.7 + 0.05 * v, 0.3 * v, 10));
   preprocess::SampleOptions options;
-  options.sampling.points_per_view = 1024;
+  ApplyInputContract(contract, options);
+  options.sampling.points_per_view = points_per_view;
   std::mt19937_64 rng(seed);
   std::optional<preprocess::Sample> sample =
       preprocess::BuildSample(inputs, {Object()}, options, rng);
@@ -46,7 +53,9 @@ preprocess::Sample MakeSample(int views, uint64_t seed) {
   return std::move(*sample);
 }
 
-Batch MakeBatch(int views, uint64_t seed) { return ToBatch(MakeSample(views, seed)); }
+Batch MakeBatch(int views, uint64_t seed) {
+  return ToBatch(MakeSample(views, seed), models::InputContract{});
+}
 
 models::ModelOptions TinyOptions() {
   models::ModelOptions options;
@@ -91,7 +100,7 @@ TEST(ToBatch, ExpandsTheSymmetryHypothesesOfEveryPoint) {
   std::vector<int32_t> object_of_point(static_cast<size_t>(n));
   for (int64_t i = 0; i < n; ++i) object_of_point[static_cast<size_t>(i)] = i % 3 - 1;
   sample.targets = preprocess::ComputePointTargets(sample.points, object_of_point, objects, 16);
-  const Targets t = ToBatch(sample).targets;
+  const Targets t = ToBatch(sample, models::InputContract{}).targets;
   ASSERT_EQ(t.sym_kp_offsets.sizes(), (std::vector<int64_t>{1, n, 16, 8, 3}));
   ASSERT_EQ(t.sym_ctr_offsets.sizes(), (std::vector<int64_t>{1, n, 16, 3}));
   ASSERT_EQ(t.sym_valid.sizes(), (std::vector<int64_t>{1, n, 16}));
@@ -136,6 +145,43 @@ TEST(ToBatch, TheNetworkRunsOnPreprocessedSamples) {
   ffb->eval();
   EXPECT_EQ(ffb->forward(MakeBatch(1, 3).input).seg_logits.sizes(),
             (std::vector<int64_t>{1, 22, 1024}));
+}
+
+TEST(ToBatch, OtherInputContractsRunEndToEnd) {
+  // Neighbours and sub-sampling other than the references' 16 and 4, from preprocessing through
+  // ToBatch to the network's output.
+  torch::NoGradGuard no_grad;
+  for (const auto& [knn, sub_sampling, points_per_view] :
+       {std::tuple<int64_t, int64_t, int>{8, 4, 1024}, {32, 4, 1024}, {16, 2, 512}}) {
+    SCOPED_TRACE("knn " + std::to_string(knn) + ", sub_sampling " + std::to_string(sub_sampling));
+    models::ModelOptions options = TinyOptions();
+    options.knn(knn).sub_sampling(sub_sampling);
+    const models::InputContract contract = models::InputContractOf(options);
+    const preprocess::Sample sample = MakeSample(2, 4, contract, points_per_view);
+    const Batch batch = ToBatch(sample, contract);
+    EXPECT_EQ(batch.input.cld_nei_idx[0].sizes(),
+              (std::vector<int64_t>{1, 2 * points_per_view, knn}));
+    EXPECT_EQ(batch.input.cld_sub_idx[0].size(1), 2 * points_per_view / sub_sampling);
+    EXPECT_EQ(batch.input.r2p_ds_nei_idx[3].size(3), knn);
+    models::PoseNet net = models::CreateModel("symfm6d", options);
+    net->eval();
+    const models::ModelOutput out = net->forward(batch.input);
+    EXPECT_EQ(out.kp_offsets.sizes(), (std::vector<int64_t>{1, 8, 2 * points_per_view, 3}));
+    EXPECT_TRUE(torch::isfinite(out.kp_offsets).all().item<bool>());
+    // The same sample read under the default contract is refused before an index is read.
+    if (knn != 16) {
+      try {
+        ToBatch(sample, models::InputContract{});
+        ADD_FAILURE() << "no throw";
+      } catch (const core::Error& e) {
+        EXPECT_NE(std::string(e.what()).find("cld_nei_idx0"), std::string::npos) << e.what();
+      }
+    }
+  }
+  // Features other than preprocessing's 9 cannot be a contract.
+  models::InputContract six;
+  six.point_features = 6;
+  EXPECT_THROW(six.Check(), core::Error);
 }
 
 TEST(Collate, MismatchedSamplesAreAnError) {

@@ -190,6 +190,37 @@ TEST(ExperimentConfig, ImpossibleCombinationsNameTheKeyToChange) {
   EXPECT_NE(error.find("set n_classes: 25"), std::string::npos) << error;
 }
 
+TEST(ExperimentConfig, TheInputContractIsCheckedWhenLoaded) {
+  // Preprocessing builds 9 features per point; the pyramid needs points per view in multiples
+  // of sub_sampling^4.
+  auto error_of = [](const std::vector<std::string>& overrides) {
+    try {
+      LoadExperimentConfig(std::string(SYMFM6D_SOURCE_DIR) + "/configs/train/main.yaml", overrides);
+    } catch (const core::Error& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  EXPECT_EQ(error_of({"model.knn=8"}), "");
+  const std::string features = error_of({"model.point_features=6"});
+  EXPECT_NE(features.find("set point_features: 9"), std::string::npos) << features;
+  const std::string per_view = error_of({"data.points_per_view=1000"});
+  EXPECT_NE(per_view.find("data.points_per_view = 1000 is not a multiple of 256"),
+            std::string::npos)
+      << per_view;
+  EXPECT_EQ(error_of({"model.sub_sampling=2", "data.points_per_view=1008"}), "");
+  // The datasets' samples follow the model: knn and sub_sampling reach the pyramid and fusion.
+  const ExperimentConfig config =
+      LoadExperimentConfig(std::string(SYMFM6D_SOURCE_DIR) + "/configs/train/main.yaml",
+                           {"model.knn=8", "model.sub_sampling=2", "data.points_per_view=1008"});
+  const data::DatasetOptions options = config.DatasetOptionsFor("train", true, 1);
+  EXPECT_EQ(options.contract.knn, 8);
+  EXPECT_EQ(options.contract.sub_sampling, 2);
+  EXPECT_EQ(options.sample.pyramid.knn, 8);
+  EXPECT_EQ(options.sample.pyramid.sub_sampling, 2);
+  EXPECT_EQ(options.sample.fusion.pixels_per_point, 8);
+}
+
 TEST(ExperimentConfig, EveryKeyHasADocumentedDefault) {
   // configs/train/default.yaml documents every key: parse it and compare the key lists.
   // Model keys are documented in configs/model/*.yaml.

@@ -75,7 +75,7 @@ class SyntheticSource : public engine::BatchSource {
     std::optional<preprocess::Sample> sample =
         preprocess::BuildSample(views, {object}, sample_options, rng);
     SYMFM6D_CHECK(sample.has_value(), "synthetic sample failed");
-    data::Batch batch = data::ToBatch(*sample);
+    data::Batch batch = data::ToBatch(*sample, models::InputContract{});
     if (options_.nan_targets) batch.targets.sym_kp_offsets.fill_(NAN);
     return batch;
   }
