@@ -46,6 +46,7 @@ struct TrainFlags {
   bool resume = false;
   std::string plot;
   bool no_progress = false;
+  bool check_config = false;
   int nproc = 0;
 };
 
@@ -69,6 +70,12 @@ std::vector<std::string> WorkerArgs(int argc, char** argv) {
 
 void RunTrain(const CommonFlags& common, const TrainFlags& flags, int argc, char** argv) {
   core::SetLogLevel(core::ParseLogLevel(common.log_level));
+  if (flags.check_config) {
+    // Every check that needs no dataset: keys, types, ranges, the input contract, views.
+    engine::LoadExperimentConfig(flags.config, flags.overrides);
+    std::printf("%s: the configuration is valid\n", flags.config.c_str());
+    return;
+  }
   if (flags.nproc > 0) {
     // The launcher: N workers of this program with torchrun's environment.
     SYMFM6D_CHECK(std::getenv("WORLD_SIZE") == nullptr,
@@ -262,6 +269,8 @@ int main(int argc, char** argv) {
   app.add_flag("--resume", flags.resume, "continue the run in --run-dir from last.pt");
   app.add_option("--plot", flags.plot, "only redraw RUN_DIR/curves.png and exit");
   app.add_flag("--no-progress", flags.no_progress, "no progress bars (log lines only)");
+  app.add_flag("--check-config", flags.check_config,
+               "only load and check --config with --set (no dataset needed), then exit");
   app.add_option("--nproc", flags.nproc,
                  "data-parallel training in N local processes (c10d Gloo on CPU, NCCL on CUDA; "
                  "torchrun or RANK/WORLD_SIZE/MASTER_ADDR/MASTER_PORT work as well)")

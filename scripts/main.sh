@@ -22,6 +22,9 @@ SCENES_TEST="${SCENES_TEST:-20}"
 start=$SECONDS
 stamp() { echo "[main] $1 ($((SECONDS - start)) s)"; }
 
+# A configuration that cannot work (extra flags included) stops here, before anything is made.
+"$BIN/symfm6d_train" --config configs/train/main.yaml --check-config "$@"
+
 GEN=("$BIN/symfm6d_generate" --config configs/generate/main.yaml --objects "$OBJECTS"
      --out "$OUT/data")
 "${GEN[@]}" --split train --scenes "$SCENES_TRAIN" --seed 0

@@ -301,6 +301,21 @@ TEST(Pipeline, ConfigTyposNameTheNearestKey) {
   EXPECT_FALSE(fs::exists(run / "r"));
 }
 
+TEST(Pipeline, CheckConfigRefusesWhatCannotWorkBeforeAnythingIsMade) {
+  // scripts/main.sh runs this before it generates data.
+  const std::string main = "--config " + kSource + "/configs/train/main.yaml --check-config";
+  const RunResult valid = RunApp("symfm6d_train", main);
+  EXPECT_EQ(valid.exit_code, 0) << valid.output;
+  EXPECT_NE(valid.output.find("the configuration is valid"), std::string::npos) << valid.output;
+  const RunResult bad = RunApp("symfm6d_train", main + " --set data.points_per_view=1000");
+  EXPECT_EQ(bad.exit_code, 1) << bad.output;
+  EXPECT_NE(bad.output.find("use --set data.points_per_view=1024"), std::string::npos)
+      << bad.output;
+  const RunResult ffb = RunApp("symfm6d_train", main + " --set model.model=ffb6d");
+  EXPECT_EQ(ffb.exit_code, 1) << ffb.output;
+  EXPECT_NE(ffb.output.find("model: ffb6d takes one view"), std::string::npos) << ffb.output;
+}
+
 TEST(Pipeline, AMissingDatasetIsNamed) {
   const fs::path run = FreshDir("symfm6d_missing", true);
   const RunResult missing =
