@@ -67,11 +67,19 @@ TEST(ReorderedUpsampling, TrainingOutputsAndGradientsMatchTheReferenceOrder) {
   reference->set_reordered_upsampling(false);
   reordered->train();
   reference->train();
-  const ModelInput input = RandomModelInput(1, 2, 64, 80, 512, 16, 9);
+  // In double precision: the two orders are equal in exact arithmetic, and float32 rounding,
+  // amplified by training-mode batch norm over few points, differs between BLAS builds by more
+  // than any tolerance that would still detect a wrong order.
+  reordered->to(torch::kDouble);
+  reference->to(torch::kDouble);
+  ModelInput input = RandomModelInput(1, 2, 64, 80, 512, 16, 9);
+  input.rgb = input.rgb.to(torch::kDouble);
+  input.cld_rgb_nrm = input.cld_rgb_nrm.to(torch::kDouble);
+  for (torch::Tensor& xyz : input.cld_xyz) xyz = xyz.to(torch::kDouble);
   const ModelOutput a = reordered->forward(input), b = reference->forward(input);
-  EXPECT_LT(RelativeDiff(a.seg_logits, b.seg_logits), 1e-4);
-  EXPECT_LT(RelativeDiff(a.kp_offsets, b.kp_offsets), 1e-4);
-  EXPECT_LT(RelativeDiff(a.ctr_offsets, b.ctr_offsets), 1e-4);
+  EXPECT_LT(RelativeDiff(a.seg_logits, b.seg_logits), 1e-9);
+  EXPECT_LT(RelativeDiff(a.kp_offsets, b.kp_offsets), 1e-9);
+  EXPECT_LT(RelativeDiff(a.ctr_offsets, b.ctr_offsets), 1e-9);
   // A loss that weighs every output differently.
   const torch::Tensor w_seg = torch::randn(a.seg_logits.sizes());
   const torch::Tensor w_kp = torch::randn(a.kp_offsets.sizes());
@@ -97,7 +105,7 @@ TEST(ReorderedUpsampling, TrainingOutputsAndGradientsMatchTheReferenceOrder) {
     const torch::Tensor& g_ref = reference_params[item.key()].grad();
     ASSERT_EQ(g.defined(), g_ref.defined()) << item.key();
     if (!g.defined()) continue;
-    EXPECT_LT((g - g_ref).abs().max().item<double>(), 1e-4 * scale)
+    EXPECT_LT((g - g_ref).abs().max().item<double>(), 1e-8 * scale)
         << item.key() << ": max|g| " << g_ref.abs().max().item<double>() << ", largest " << scale;
     ++compared;
   }
