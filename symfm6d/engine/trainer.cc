@@ -63,7 +63,8 @@ std::map<std::string, double> GradientNorms(const torch::nn::Module& module) {
                         : name.rfind("kp_ofst_layer", 0) == 0  ? "grad_kp_head"
                         : name.rfind("ctr_ofst_layer", 0) == 0 ? "grad_ctr_head"
                                                                : "grad_trunk";
-    squares[group] += grad.to(torch::kDouble).pow(2).sum().item<double>();
+    const double norm = grad.norm().item<double>();
+    squares[group] += norm * norm;
   }
   for (auto& [group, value] : squares) value = std::sqrt(value);
   return squares;
