@@ -1,5 +1,5 @@
 // Learning-rate schedules of the two references: FFB6D's triangular cyclic schedule, stepped every
-// iteration, and SyMFM6D's reduce-on-plateau on the validation loss (method_facts.md §4).
+// iteration, and SyMFM6D's reduce-on-plateau on the validation loss (docs/method.md §4).
 #pragma once
 
 #include <torch/torch.h>

@@ -1,4 +1,4 @@
-// From network outputs to object poses, as the reference's cal_frame_poses (method_facts.md §5):
+// From network outputs to object poses, as the reference's cal_frame_poses (docs/method.md §5):
 // segmentation argmax, mean shift on each class's centre votes, the 0.8·radius centre filter,
 // mean shift on each keypoint's votes of the centre's inliers, and the least-squares fit of the
 // 8 keypoints and the centre. Beyond the reference: several instances of one class, separated by

@@ -1,5 +1,5 @@
 // The pose stage for one object: cluster the centre and keypoint votes of its points with mean
-// shift and fit the pose to the 9 voted points (method_facts.md §5).
+// shift and fit the pose to the 9 voted points (docs/method.md §5).
 #pragma once
 
 #include "symfm6d/geometry/mean_shift.h"

@@ -118,7 +118,7 @@ MvYcbPose ReadMvYcbPose(const std::string& path, const MvYcbClasses& classes) {
   {
     Eigen::Matrix4d world_from_blender_cam = ReadMatrix4(cam, KeyWhat(path, "cam"));
     // Blender camera axes (y up, looking along −z) → OpenCV (y down, along +z): negate columns
-    // 1 and 2 (method_facts.md §2).
+    // 1 and 2 (docs/method.md §2).
     world_from_blender_cam.col(1) *= -1.0;
     world_from_blender_cam.col(2) *= -1.0;
     pose.world_from_cam =

@@ -1,4 +1,4 @@
-// MV-YCB SymMovCam, SyMFM6D's synthetic multi-view set (method_facts.md §2, §7):
+// MV-YCB SymMovCam, SyMFM6D's synthetic multi-view set (docs/method.md §2, §7):
 //   ROOT/data/sequence{%09d}/images/frame{%04d}.jpg
 //                           /depth/depth{%04d}.png      uint16, metres = raw / 65536, then the
 //                                                       "reverse correction" (below)
@@ -26,7 +26,7 @@
 
 namespace symfm6d::io {
 
-/// The SymMovCam colour/depth camera (method_facts.md §2).
+/// The SymMovCam colour/depth camera (docs/method.md §2).
 geometry::PinholeCamera SymMovCamCamera();
 
 /// Raw SymMovCam depth PNG units per metre (before the reverse correction).

@@ -1,4 +1,4 @@
-// YCB-Video on disk (formats_metrics.md §4, method_facts.md §7):
+// YCB-Video on disk (formats_metrics.md §4, docs/method.md §7):
 //   ROOT/data/XXXX/YYYYYY-{color.png, depth.png, label.png, meta.mat}   real videos
 //   ROOT/data_syn/NNNNNN-{color.png, depth.png, label.png, meta.mat}    synthetic frames
 //   ROOT/models/{cls}/points.xyz                                        model points, metres

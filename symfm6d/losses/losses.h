@@ -1,4 +1,4 @@
-// The training objective (method_facts.md §3): focal loss on the segmentation, L1 losses on the
+// The training objective (docs/method.md §3): focal loss on the segmentation, L1 losses on the
 // keypoint and centre offsets normalised by the number of foreground points, and the paper's
 // symmetry-aware keypoint loss, which compares each object's prediction with the closest of its
 // symmetry hypotheses.

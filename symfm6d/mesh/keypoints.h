@@ -1,6 +1,6 @@
 // Object keypoints and model information files, as FFB6D / SyMFM6D and BOP expect them.
 //
-// Keypoints are object-frame points in metres. The reference's files (method_facts.md §7):
+// Keypoints are object-frame points in metres. The reference's files (docs/method.md §7):
 //   {name}_8_kps.txt    8 lines "x y z" (metres): the keypoints
 //   {name}_corners.txt  8 lines "x y z": the bounding-box corners (centre = their mean)
 //   {name}_center.txt   1 line "x y z": the centre (the bounding-box centre)

@@ -1,5 +1,5 @@
 // Symmetry discovery on a mesh, as SyMFM6D describes it (utils/find_symmetries.py,
-// method_facts.md §3): from an initial axis, optimise the axis (and a point on it) with Adam on the
+// docs/method.md §3): from an initial axis, optimise the axis (and a point on it) with Adam on the
 // ADD-S between the surface and its copy rotated by a set of test angles; the test angles decide
 // the hypothesis: continuous (angles that are multiples of no small order) or discrete of order n
 // (k·360°/n). Only proper rotations are searched, so a mirror symmetry that equals a rotation

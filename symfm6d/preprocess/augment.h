@@ -1,4 +1,4 @@
-// Photometric and depth augmentation of training views (method_facts.md §2, "Augmentation"):
+// Photometric and depth augmentation of training views (docs/method.md §2, "Augmentation"):
 // torchvision-style ColorJitter, the reference's rgb_add_noise (HSV scaling, sharpening, motion
 // and Gaussian blur, Gaussian pixel noise) and optional depth noise. No geometric augmentation.
 // Everything is driven by the caller's generator, so a seed gives the same images.

@@ -1,6 +1,6 @@
 // Depth hole filling: our implementation of ip_basic's fill_in_multiscale (Ku et al., "In Defense
 // of Classical Image Processing"), with the parameters the references use for YCB-Video
-// (method_facts.md §2).
+// (docs/method.md §2).
 #pragma once
 
 #include <opencv2/core.hpp>

@@ -1,4 +1,4 @@
-// Neighbour indices the network consumes (method_facts.md §1.2-§1.4, §2): k-nearest-neighbour
+// Neighbour indices the network consumes (docs/method.md §1.2-§1.4, §2): k-nearest-neighbour
 // search, the RandLA-Net point pyramid, and the pixel↔point indices of the fusion stages, for one
 // view or several views fused in view 0's camera frame. All clouds are 3×N float32, metres, in
 // view 0's frame; index arrays are row-major int64 (the dtype the network's gathers take).

@@ -1,5 +1,5 @@
 // Surface normals from a depth image: our implementation of the normalSpeed algorithm the
-// references use (method_facts.md §2): per pixel, a least-squares plane through the depth
+// references use (docs/method.md §2): per pixel, a least-squares plane through the depth
 // differences to 8 samples at ±radius pixels, a 3×3 median per channel.
 #pragma once
 

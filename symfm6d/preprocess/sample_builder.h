@@ -1,6 +1,6 @@
 // Turns N calibrated RGB-D views of one scene into everything the network consumes: the fused
 // point cloud in view 0's frame with its features, the sampled pixels, the RandLA-Net pyramid,
-// the fusion indices and the per-point targets (method_facts.md §1.4, §2, §3).
+// the fusion indices and the per-point targets (docs/method.md §1.4, §2, §3).
 #pragma once
 
 #include "symfm6d/geometry/camera.h"

@@ -1,4 +1,4 @@
-// Per-view point sampling and per-point training targets (method_facts.md §2, §3).
+// Per-view point sampling and per-point training targets (docs/method.md §2, §3).
 #pragma once
 
 #include "symfm6d/geometry/rigid3.h"

@@ -1,4 +1,4 @@
-// SIFT-FPS keypoints as FFB6D defines them (method_facts.md, "keypoints"): render the textured
+// SIFT-FPS keypoints as FFB6D defines them (docs/method.md §1.5): render the textured
 // model from many viewpoints, detect SIFT keypoints in the images (OpenCV), lift them onto the
 // surface through the rendered depth, and farthest-point-sample the keypoints among those
 // surface points. Textured detail attracts the keypoints, where plain FPS on the surface ignores

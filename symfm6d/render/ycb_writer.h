@@ -1,7 +1,7 @@
 // Writing synthetic scenes in the two layouts of the reference's datasets, so that the readers
 // (io/ycb.h, io/mvycb.h, data/frame_source.h) are tested on files in each real format:
 //
-// YCB-Video (formats_metrics.md §4, method_facts.md §7), one video per scene:
+// YCB-Video (formats_metrics.md §4, docs/method.md §7), one video per scene:
 //   ROOT/data/{video:04d}/{frame:06d}-color.png    RGB, frames numbered from 000001
 //                         {frame:06d}-depth.png    uint16, raw / factor_depth = metres
 //                         {frame:06d}-label.png    uint8 class id per pixel (visible parts)
@@ -16,7 +16,7 @@
 //   ROOT/dataset_config/ycb_kps/{name}_8_kps.txt, {name}_corners.txt
 // cls_indexes lists the objects with visible pixels in that frame, as YCB-Video's files do.
 //
-// MV-YCB SymMovCam (method_facts.md §2, §7), one sequence per scene:
+// MV-YCB SymMovCam (docs/method.md §2, §7), one sequence per scene:
 //   ROOT/data/sequence{%09d}/images/frame{%04d}.jpg   frames numbered from 0050
 //                           /depth/depth{%04d}.png     uint16 = z · cos(atan(r / f)) · 65536
 //                                                      (the inverse of the reverse correction);
