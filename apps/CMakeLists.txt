@@ -24,7 +24,7 @@ symfm6d_add_app(symfm6d_pose_demo SOURCES pose_demo.cc DEPS symfm6d_eval symfm6d
 symfm6d_add_app(symfm6d_bench SOURCES bench.cc bench_stages.cc
                 DEPS symfm6d_eval symfm6d_preprocess symfm6d_tensor symfm6d_models symfm6d_data
                      symfm6d_losses symfm6d_render TORCH)
-symfm6d_add_app(symfm6d_export SOURCES export.cc DEPS symfm6d_models symfm6d_tensor TORCH)
+symfm6d_add_app(symfm6d_export SOURCES export.cc DEPS symfm6d_engine symfm6d_models symfm6d_tensor TORCH)
 symfm6d_add_app(symfm6d_generate SOURCES generate.cc DEPS symfm6d_render)
 symfm6d_add_app(symfm6d_objects SOURCES objects.cc DEPS symfm6d_render)
 symfm6d_add_app(symfm6d_train SOURCES train.cc DEPS symfm6d_engine TORCH)

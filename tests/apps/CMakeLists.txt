@@ -15,6 +15,15 @@ add_dependencies(symfm6d_distributed_app_tests symfm6d_generate symfm6d_train)
 target_compile_definitions(symfm6d_distributed_app_tests PRIVATE
   SYMFM6D_APPS_DIR="${PROJECT_BINARY_DIR}/apps")
 
+# symfm6d_export of a trained run, checked against the C++ model in the test process.
+symfm6d_add_test(symfm6d_export_app_tests
+  SOURCES export_test.cc
+  DEPS symfm6d_engine nlohmann_json::nlohmann_json
+  TORCH)
+add_dependencies(symfm6d_export_app_tests symfm6d_generate symfm6d_train symfm6d_export)
+target_compile_definitions(symfm6d_export_app_tests PRIVATE
+  SYMFM6D_APPS_DIR="${PROJECT_BINARY_DIR}/apps")
+
 # The formatting check is part of the suite.
 add_test(NAME format_check COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/format.sh --check)
 
