@@ -38,8 +38,8 @@ struct ClassErrorEvaluators {
   std::map<int, const eval::AddSEvaluator*> by_class;
 };
 
-/// What ADD / ADD-S were averaged over, for reports: {"source": ..., "points": {class: count}}
-/// when every class has the same source, e.g. "models_eval vertices".
+/// What ADD / ADD-S were averaged over, for reports: each source with the point count per class,
+/// e.g. "models_eval vertices (points per class, 1: 21057, 2: 10042)".
 std::string EvalPointsSummary(const data::ObjectModels& models);
 
 /// One scored ground-truth object of a sample.

@@ -18,6 +18,7 @@
 #include <algorithm>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <set>
 #include <sstream>
 #include <string>
@@ -236,6 +237,26 @@ TEST_F(DatasetTest, AddAveragesOverTheToolboxPointSets) {
   const double over_samples = eval::Add(sampled.at(2).eval_points, est, gt);
   EXPECT_NEAR(over_samples, std::sqrt(2.0) * 0.0765, 0.005);
   EXPECT_GT(over_samples, 5 * by_hand);
+
+  // ADD-S of a 5 cm shift within the plane: over the vertices most shifted points are about 5 cm
+  // from every vertex (brute force below), over samples that cover the square half of them land
+  // on it (about 1.25 cm).
+  const geometry::Rigid3d shifted(Eigen::Matrix3d::Identity(), Eigen::Vector3d(0.05, 0, 0));
+  double brute_force = 0;
+  for (Eigen::Index i = 0; i < vertices.eval_points.cols(); ++i) {
+    double nearest = std::numeric_limits<double>::infinity();
+    for (Eigen::Index j = 0; j < vertices.eval_points.cols(); ++j) {
+      nearest = std::min(nearest, (vertices.eval_points.col(i) -
+                                   (vertices.eval_points.col(j) + shifted.translation()))
+                                      .norm());
+    }
+    brute_force += nearest / static_cast<double>(vertices.eval_points.cols());
+  }
+  const double adds_vertices = eval::AddS(vertices.eval_points, shifted, gt);
+  EXPECT_NEAR(adds_vertices, brute_force, 1e-12);
+  const double adds_samples = eval::AddS(sampled.at(2).eval_points, shifted, gt);
+  EXPECT_NEAR(adds_samples, 0.0125, 0.003);
+  EXPECT_GT(adds_vertices, 3 * adds_samples);
 
   // models_eval/ wins over the model's own vertices.
   fs::create_directories(copy + "/models_eval");
