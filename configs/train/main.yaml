@@ -1,5 +1,5 @@
 # The main job (scripts/main.sh): the CPU configuration of the network trained on the small
-# generated benchmark of configs/generate/main.yaml, sized to train in about 25 minutes on a
+# generated benchmark of configs/generate/main.yaml, sized to train in about 27 minutes on a
 # 2-core machine. Keys and defaults: configs/train/default.yaml.
 model: ../model/cpu_small.yaml
 
