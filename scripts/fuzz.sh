@@ -13,6 +13,7 @@ TARGET="${1:?usage: fuzz.sh TARGET SECONDS [libFuzzer flags]}"
 SECONDS_TO_RUN="${2:?usage: fuzz.sh TARGET SECONDS [libFuzzer flags]}"
 shift 2
 BUILD_DIR="${BUILD_DIR:-$ROOT/build-fuzz}"
+source "$ROOT/scripts/common.sh"  # symfm6d_torch_cmake_args
 command -v clang++ >/dev/null || { echo "fuzz.sh: clang++ is not installed (apt-get install clang)"; exit 2; }
 [ -d "$ROOT/fuzz/corpus/$TARGET" ] || { echo "fuzz.sh: no corpus fuzz/corpus/$TARGET"; exit 2; }
 
@@ -20,7 +21,7 @@ cd "$ROOT"
 if [ ! -f "$BUILD_DIR/build.ninja" ]; then
   cmake -G Ninja -S "$ROOT" -B "$BUILD_DIR" -DCMAKE_BUILD_TYPE=RelWithDebInfo \
     -DCMAKE_CXX_COMPILER=clang++ -DSYMFM6D_BUILD_FUZZERS=ON -DSYMFM6D_BUILD_TESTS=OFF \
-    -DSYMFM6D_BUILD_APPS=OFF
+    -DSYMFM6D_BUILD_APPS=OFF $(symfm6d_torch_cmake_args)
 fi
 cmake --build "$BUILD_DIR" -j "${JOBS:-2}" --target "$TARGET"
 BIN="$BUILD_DIR/fuzz/$TARGET"

@@ -23,7 +23,8 @@ if [ "${1:-}" = "--ci" ]; then fast=1; FAST_TARGETS=("${CI_TARGETS[@]}"); shift;
 
 bash "$SYMFM6D_ROOT/scripts/install_deps.sh"
 cd "$SYMFM6D_ROOT"
-if [ ! -f "$BUILD_DIR/build.ninja" ]; then cmake --preset asan; fi
+# shellcheck disable=SC2046  # word splitting intended: a list of -D flags
+if [ ! -f "$BUILD_DIR/build.ninja" ]; then cmake --preset asan $(symfm6d_torch_cmake_args); fi
 export ASAN_OPTIONS="${ASAN_OPTIONS:-halt_on_error=1:abort_on_error=1:detect_leaks=1:strict_string_checks=1:detect_stack_use_after_return=1}"
 export UBSAN_OPTIONS="${UBSAN_OPTIONS:-halt_on_error=1:print_stacktrace=1}"
 start=$SECONDS

@@ -13,7 +13,8 @@ function(symfm6d_add_test name)
   target_compile_options(${name} PRIVATE ${SYMFM6D_WARNING_FLAGS})
   target_compile_definitions(${name} PRIVATE
     SYMFM6D_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
-    SYMFM6D_BINARY_DIR="${PROJECT_BINARY_DIR}")
+    SYMFM6D_BINARY_DIR="${PROJECT_BINARY_DIR}"
+    SYMFM6D_PYTHON="${SYMFM6D_PYTHON}")
   if(ARG_TORCH)
     symfm6d_use_torch_pch(${name})
   endif()

@@ -4,6 +4,7 @@
 #include "symfm6d/tensor/tensor.h"
 
 #include <c10/core/CPUAllocator.h>
+#include <torch/version.h>
 
 #include <algorithm>
 #include <cmath>
@@ -517,7 +518,12 @@ class CachingCpuAllocator final : public c10::Allocator {
 
   // The context is the data pointer itself (LibTorch's raw_allocate requires it); the block
   // size is looked up on release.
+  // LibTorch 2.x: allocate is non-const and copy_data must be given.
+#if TORCH_VERSION_MAJOR >= 2
+  c10::DataPtr allocate(size_t n) override {
+#else
   c10::DataPtr allocate(size_t n) const override {
+#endif
     const bool cacheable = n >= kMinBytes;
     const size_t size = cacheable ? RoundUp(n) : std::max<size_t>(n, 1);
     void* data = nullptr;
@@ -547,6 +553,11 @@ class CachingCpuAllocator final : public c10::Allocator {
   }
 
   c10::DeleterFnPtr raw_deleter() const override { return &Release; }
+#if TORCH_VERSION_MAJOR >= 2
+  void copy_data(void* dest, const void* src, std::size_t count) const override {
+    default_copy_data(dest, src, count);
+  }
+#endif
 
   void SetEnabled(bool enabled, size_t max_cached_bytes) {
     std::lock_guard<std::mutex> lock(mutex_);

@@ -4,13 +4,15 @@
 
 #include <torch/csrc/autograd/function.h>
 #include <torch/csrc/autograd/functions/utils.h>
+#include <torch/version.h>
 
 #include <memory>
 #include <vector>
 
-// LibTorch instantiates BatchNormImplBase<D, ...>::pretty_print in its own library but does not
-// export it (Debian's 1.13 build; PyTorch's builds hide it the same way), and a class derived
-// from BatchNorm{1,2}dImpl needs it for its construction vtables. This is LibTorch's text.
+// LibTorch 1.13 instantiates BatchNormImplBase<D, ...>::pretty_print in its own library but does
+// not export it, and a class derived from BatchNorm{1,2}dImpl needs it for its construction
+// vtables. This is LibTorch's text. LibTorch 2.x defines it in the header.
+#if TORCH_VERSION_MAJOR < 2
 namespace torch::nn {
 template <size_t D, typename Derived>
 void BatchNormImplBase<D, Derived>::pretty_print(std::ostream& stream) const {
@@ -27,6 +29,7 @@ void BatchNormImplBase<D, Derived>::pretty_print(std::ostream& stream) const {
 template void BatchNormImplBase<1, BatchNorm1dImpl>::pretty_print(std::ostream&) const;
 template void BatchNormImplBase<2, BatchNorm2dImpl>::pretty_print(std::ostream&) const;
 }  // namespace torch::nn
+#endif
 
 namespace symfm6d::models {
 namespace {

@@ -25,7 +25,7 @@ namespace {
 
 namespace fs = std::filesystem;
 
-constexpr const char* kPython = "/usr/bin/python3";
+constexpr const char* kPython = SYMFM6D_PYTHON;
 
 ModelOptions TinyOptions() {
   return ModelOptions()
@@ -190,7 +190,7 @@ TEST(Export, LoadedModuleGivesTheSameOutputsInPython) {
   const int probe_rc =
       RunCommand(std::string(kPython) + " -c 'import torch; print(torch.__version__)'", &probe);
   ASSERT_EQ(probe_rc, 0) << kPython << " cannot import torch (" << probe
-                         << "): install python3-torch (scripts/install_deps.sh lists it); this "
+                         << "): run scripts/install_deps.sh; this "
                             "test checks that the exported file loads in Python";
 
   const fs::path dir = fs::path(testing::TempDir()) / "symfm6d_export_python";
@@ -205,7 +205,14 @@ TEST(Export, LoadedModuleGivesTheSameOutputsInPython) {
     std::ofstream script(dir / "check.py");
     script << "import sys, torch\n"
               "m = torch.jit.load(sys.argv[1])\n"
-              "inputs = torch.load(sys.argv[2])\n"
+              "# PyTorch >= 2.6 loads weights only by default; LibTorch's dicts carry type tags.\n"
+              "ser = torch.serialization\n"
+              "if hasattr(ser, 'safe_globals'):\n"
+              "    import torch.jit._pickle\n"
+              "    with ser.safe_globals([torch.jit._pickle.restore_type_tag]):\n"
+              "        inputs = torch.load(sys.argv[2])\n"
+              "else:\n"
+              "    inputs = torch.load(sys.argv[2])\n"
               "assert list(inputs.keys()) == list(m.input_keys), 'key order differs'\n"
               "with torch.no_grad():\n"
               "    out = m(*[inputs[k] for k in m.input_keys])\n"

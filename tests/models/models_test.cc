@@ -514,16 +514,18 @@ TEST(StateDict, ReadsPythonTorchSave) {
 }
 
 // Reference checkpoints hold OrderedDicts, which LibTorch 1.13 cannot read: scripts/
-// convert_checkpoint.py re-saves them as plain dicts (uses Debian's python3-torch).
+// convert_checkpoint.py re-saves them as plain dicts (with the Python of this build's torch).
 TEST(StateDict, ConvertScriptMakesReferenceCheckpointsReadable) {
   const std::string source_dir = SYMFM6D_SOURCE_DIR;
   const std::string out_dir = ::testing::TempDir();
-  ASSERT_EQ(std::system("/usr/bin/python3 -c 'import torch' 2>/dev/null"), 0)
-      << "python3-torch is missing: run scripts/install_deps.sh";
+  const std::string python = SYMFM6D_PYTHON;
+  ASSERT_EQ(std::system((python + " -c 'import torch' 2>/dev/null").c_str()), 0)
+      << python << " cannot import torch: run scripts/install_deps.sh";
   // A Lightning-style .ckpt: {"epoch": ..., "state_dict": OrderedDict(model.* → tensor)}.
   const std::string ckpt = out_dir + "/lightning_style.ckpt";
   const std::string make =
-      "/usr/bin/python3 -c \"import torch, collections; torch.save({'epoch': 3, "
+      python +
+      " -c \"import torch, collections; torch.save({'epoch': 3, "
       "'state_dict': collections.OrderedDict([('model.a.weight', torch.arange(6.).reshape(2, 3) / "
       "10), "
       "('model.a.bias', torch.tensor([0.5, -0.5]))])}, '" +
@@ -532,9 +534,8 @@ TEST(StateDict, ConvertScriptMakesReferenceCheckpointsReadable) {
   for (const std::string& input : {source_dir + "/tests/models/data/ordered_dict_state.pt", ckpt}) {
     SCOPED_TRACE(input);
     const std::string converted = out_dir + "/converted.pt";
-    const std::string command = "/usr/bin/python3 " + source_dir +
-                                "/scripts/convert_checkpoint.py " + input + " " + converted +
-                                " > /dev/null";
+    const std::string command = python + " " + source_dir + "/scripts/convert_checkpoint.py " +
+                                input + " " + converted + " > /dev/null";
     ASSERT_EQ(std::system(command.c_str()), 0);
     torch::nn::Module module;
     auto linear = module.register_module("a", torch::nn::Linear(3, 2));
@@ -543,8 +544,8 @@ TEST(StateDict, ConvertScriptMakesReferenceCheckpointsReadable) {
     EXPECT_FLOAT_EQ(linear->bias[1].item<float>(), -0.5f);
   }
   EXPECT_NE(
-      std::system(("/usr/bin/python3 " + source_dir +
-                   "/scripts/convert_checkpoint.py /no/such/file " + out_dir + "/x.pt 2> /dev/null")
+      std::system((python + " " + source_dir + "/scripts/convert_checkpoint.py /no/such/file " +
+                   out_dir + "/x.pt 2> /dev/null")
                       .c_str()),
       0);
 }
