@@ -1,11 +1,16 @@
 #!/usr/bin/env python3
 """Re-saves a PyTorch checkpoint as a plain {name: tensor} dict that symfm6d reads in C++.
 
-LibTorch 1.13's unpickler turns Python's collections.OrderedDict (what model.state_dict()
-returns) into None and cannot read the legacy non-zip format of older .pth files, so reference
-checkpoints are converted once, with Debian's python3-torch:
+LibTorch's unpickler (1.13 and 2.11 alike) cannot read Python's collections.OrderedDict (what
+model.state_dict() returns) or the legacy non-zip format of older .pth files, so reference
+checkpoints are converted once, with the Python of the build's torch (.venv/bin/python):
 
-    python3 scripts/convert_checkpoint.py IN OUT
+    .venv/bin/python scripts/convert_checkpoint.py IN OUT [--trust]
+
+The checkpoint is loaded with weights_only=True (tensors and plain containers only). A checkpoint
+that also pickles other objects (a Lightning .ckpt's hyper-parameters, FFB6D's argparse options)
+needs --trust: it is then fully unpickled, which runs code from the file, so only for files from a
+source you trust.
 
 IN may be a plain state dict, FFB6D's .pth.tar ({"model_state": ...}), a Lightning .ckpt
 ({"state_dict": ...}) or torchvision's resnet34-333f7ec4.pth. Prefixes such as "module." and
@@ -17,14 +22,18 @@ import torch
 
 
 def main() -> int:
-    if len(sys.argv) != 3:
+    args = [a for a in sys.argv[1:] if a != "--trust"]
+    trust = len(args) != len(sys.argv) - 1
+    if len(args) != 2:
         print(__doc__.strip(), file=sys.stderr)
         return 2
-    source, target = sys.argv[1], sys.argv[2]
+    source, target = args
     try:
-        loaded = torch.load(source, map_location="cpu")
+        loaded = torch.load(source, map_location="cpu", weights_only=not trust)
     except Exception as error:  # noqa: BLE001 - report any unreadable file the same way
-        print(f"error: {source}: cannot load ({error})", file=sys.stderr)
+        reason = str(error).splitlines()[0] if str(error) else type(error).__name__
+        hint = "" if trust else " (if it pickles more than tensors and you trust it: --trust)"
+        print(f"error: {source}: cannot load ({reason}){hint}", file=sys.stderr)
         return 1
     state = loaded
     if isinstance(loaded, dict):

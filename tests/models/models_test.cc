@@ -548,6 +548,22 @@ TEST(StateDict, ConvertScriptMakesReferenceCheckpointsReadable) {
                    out_dir + "/x.pt 2> /dev/null")
                       .c_str()),
       0);
+  // A checkpoint that pickles more than tensors (FFB6D keeps its argparse options) is refused
+  // by the weights-only load and converted with --trust.
+  const std::string with_object = out_dir + "/with_options.pth.tar";
+  ASSERT_EQ(std::system((python + " -c \"import torch, argparse; torch.save({'epoch': 1, "
+                                  "'args': argparse.Namespace(lr=0.01), 'model_state': "
+                                  "{'a.bias': torch.tensor([0.25, 0.75])}}, '" +
+                         with_object + "')\"")
+                            .c_str()),
+            0);
+  const std::string convert = python + " " + source_dir + "/scripts/convert_checkpoint.py " +
+                              with_object + " " + out_dir + "/trusted.pt";
+  EXPECT_NE(std::system((convert + " 2> /dev/null").c_str()), 0);
+  ASSERT_EQ(std::system((convert + " --trust > /dev/null").c_str()), 0);
+  const auto trusted = ReadStateDict(out_dir + "/trusted.pt");
+  ASSERT_TRUE(trusted.contains("a.bias"));
+  EXPECT_FLOAT_EQ(trusted.at("a.bias")[1].item<float>(), 0.75f);
 }
 
 }  // namespace
