@@ -37,7 +37,7 @@ add_subdirectory(engine)
 add_subdirectory(apps)
 
 # Every layer includes only the layers its CMake target depends on (scripts/check_layers.py, with
-# the system Python: python3-torch in install_deps.sh pulls it in). The self-test first shows
+# the system Python, python3 in install_deps.sh). The self-test first shows
 # that the check finds an upward include.
 add_test(NAME layer_check
          COMMAND bash -c "/usr/bin/python3 ${PROJECT_SOURCE_DIR}/scripts/check_layers.py --self-test && /usr/bin/python3 ${PROJECT_SOURCE_DIR}/scripts/check_layers.py ${PROJECT_SOURCE_DIR}")
