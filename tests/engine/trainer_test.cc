@@ -120,6 +120,31 @@ TEST(Train, ANanLossStopsWithAMessageAndKeepsTheLastCheckpoint) {
   EXPECT_TRUE(IsValidCheckpoint(options.run_dir + "/last.pt"));
 }
 
+// On a GPU: batches go to the model's device (from pinned host memory, without blocking), the
+// forward pass runs under bfloat16 autocast, and the checkpoint written from the GPU loads into a
+// CPU model with the same values. Skips itself without a GPU (scripts/gpu_check.sh runs it).
+TEST(Train, OnCudaWithAutocastWritesACheckpointThatLoadsOnTheCpu_CUDA) {
+  if (!torch::cuda::is_available()) GTEST_SKIP() << "no CUDA device";
+  models::PoseNet model = TinyModel();
+  model->to(torch::kCUDA);
+  SyntheticSource source(2);
+  TrainerOptions options = Options(::testing::TempDir() + "/train_cuda");
+  options.epochs = 1;
+  options.amp = true;
+  const std::vector<EpochSummary> summaries = Train(model, source, options);
+  ASSERT_EQ(summaries.size(), 1u);
+  EXPECT_TRUE(std::isfinite(summaries[0].train_loss));
+  const auto on_gpu = model->named_parameters();
+  for (const auto& item : on_gpu) EXPECT_TRUE(item.value().is_cuda()) << item.key();
+  models::PoseNet on_cpu = TinyModel();
+  LoadCheckpoint(options.run_dir + "/last.pt", *on_cpu, nullptr, nullptr, options.architecture);
+  for (const auto& item : on_cpu->named_parameters()) {
+    ASSERT_TRUE(on_gpu.contains(item.key())) << item.key();
+    EXPECT_FALSE(item.value().is_cuda());
+    EXPECT_TRUE(torch::equal(item.value(), on_gpu[item.key()].cpu())) << item.key();
+  }
+}
+
 // Sample i of `inner` as sample i - offset.
 class ShiftedSource : public BatchSource {
  public:

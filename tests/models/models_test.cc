@@ -551,9 +551,10 @@ TEST(StateDict, ConvertScriptMakesReferenceCheckpointsReadable) {
   // A checkpoint that pickles more than tensors (FFB6D keeps its argparse options) is refused
   // by the weights-only load and converted with --trust.
   const std::string with_object = out_dir + "/with_options.pth.tar";
-  ASSERT_EQ(std::system((python + " -c \"import torch, argparse; torch.save({'epoch': 1, "
-                                  "'args': argparse.Namespace(lr=0.01), 'model_state': "
-                                  "{'a.bias': torch.tensor([0.25, 0.75])}}, '" +
+  ASSERT_EQ(std::system((python +
+                         " -c \"import torch, argparse; torch.save({'epoch': 1, "
+                         "'args': argparse.Namespace(lr=0.01), 'model_state': "
+                         "{'a.bias': torch.tensor([0.25, 0.75])}}, '" +
                          with_object + "')\"")
                             .c_str()),
             0);
