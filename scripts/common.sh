@@ -27,12 +27,10 @@ print(u.find_spec("torch").submodule_search_locations[0])')"
 symfm6d_install_and_build() {
   bash "$SYMFM6D_ROOT/scripts/install_deps.sh"
   local start=$SECONDS
-  local torch_args
-  torch_args="$(symfm6d_torch_cmake_args)"
   if [ ! -f "$BUILD_DIR/build.ninja" ]; then
-    # shellcheck disable=SC2086  # word splitting intended: lists of -D flags
+    # shellcheck disable=SC2046,SC2086  # word splitting intended: lists of -D flags
     cmake -G Ninja -S "$SYMFM6D_ROOT" -B "$BUILD_DIR" -DCMAKE_BUILD_TYPE="$BUILD_TYPE" \
-      $torch_args ${CMAKE_ARGS:-}
+      $(symfm6d_torch_cmake_args) ${CMAKE_ARGS:-}
   fi
   # Two cores: two jobs. Torch translation units need about 1.5 GiB each.
   cmake --build "$BUILD_DIR" -j "${JOBS:-2}"

@@ -2,7 +2,7 @@
 # Installs every build and run-time dependency of symfm6d: Debian 12 packages with apt, and
 # LibTorch as the pinned PyTorch wheel from PyPI in a project-local virtual environment (.venv,
 # git-ignored), which CMake takes LibTorch from (scripts/common.sh).
-#   SYMFM6D_LIBTORCH=wheel   (default) PyTorch ${SYMFM6D_TORCH_VERSION} from PyPI into .venv
+#   SYMFM6D_LIBTORCH=wheel   (default) PyTorch $TORCH_VERSION (below) from PyPI into .venv
 #   SYMFM6D_LIBTORCH=debian  the fallback: Debian's libtorch-dev 1.13.1 (CPU only)
 # Pin: torch 2.11.0, whose PyPI build for Linux x86_64 is the CUDA 13.0 one (2.11.0+cu130): the
 # same CUDA as the toolkit on the project's machines (nvcc 13.0), so that one LibTorch builds the
@@ -51,8 +51,11 @@ fi
 
 if [ "$LIBTORCH" = wheel ]; then
   VENV="$ROOT/.venv"
-  have="$("$VENV/bin/python" -c 'import importlib.metadata as m; print(m.version("torch"))' \
-    2>/dev/null || true)"
+  venv_torch() {  # the torch version in .venv, empty when there is none
+    "$VENV/bin/python" -c 'import importlib.metadata as m; print(m.version("torch"))' \
+      2>/dev/null || true
+  }
+  have="$(venv_torch)"
   if [ "${have%%+*}" != "$TORCH_VERSION" ]; then
     echo "[install_deps] torch $TORCH_VERSION from PyPI into $VENV (about 4.6 GB with its CUDA" \
          "libraries; a few minutes)"
@@ -60,7 +63,6 @@ if [ "$LIBTORCH" = wheel ]; then
     "$VENV/bin/pip" install --disable-pip-version-check -q "torch==$TORCH_VERSION" \
       "numpy==$NUMPY_VERSION"
   fi
-  echo "[install_deps] LibTorch: torch $("$VENV/bin/python" -c \
-    'import importlib.metadata as m; print(m.version("torch"))') in $VENV"
+  echo "[install_deps] LibTorch: torch $(venv_torch) in $VENV"
 fi
 echo "[install_deps] done"
