@@ -43,6 +43,7 @@
 #include "symfm6d/geometry/voting.h"
 #include "symfm6d/models/network.h"
 #include "symfm6d/preprocess/sample_builder.h"
+#include "symfm6d/tensor/autocast.h"
 #include "symfm6d/tensor/op_counter.h"
 #include "symfm6d/tensor/tensor.h"
 
@@ -147,6 +148,8 @@ struct BenchFlags {
   /// --device: the network, training-step and ceiling benchmarks run here (the other stages are
   /// CPU work by nature); CUDA timings synchronise the device after every call.
   torch::Device device = torch::kCPU;
+  /// --amp: the network and training-step benchmarks under bfloat16 autocast (CUDA only).
+  bool amp = false;
   bool profile = false;
   int profile_top = 25;
   std::string json_path;
@@ -176,9 +179,10 @@ void Synchronize(const torch::Device& device) {
   if (device.is_cuda()) torch::cuda::synchronize(device.index());
 }
 
-/// "2 threads" on the CPU, "cuda:0" on a GPU.
+/// "2 threads" on the CPU, "cuda:0" or "cuda:0, bf16 autocast" on a GPU.
 std::string Where(const BenchFlags& flags) {
-  return flags.device.is_cpu() ? std::to_string(flags.threads) + " threads" : flags.device.str();
+  if (flags.device.is_cpu()) return std::to_string(flags.threads) + " threads";
+  return flags.device.str() + (flags.amp ? ", bf16 autocast" : "");
 }
 
 Ceiling MeasureCeiling(const BenchFlags& flags, std::vector<BenchResult>* results) {
@@ -504,6 +508,8 @@ void RunBench(const CommonFlags& common, const BenchFlags& given_flags) {
   core::SetLogLevel(core::ParseLogLevel(common.log_level));
   BenchFlags flags = given_flags;
   flags.device = tensor::ParseDevice(common.device);
+  SYMFM6D_CHECK(!flags.amp || flags.device.is_cuda(), "--amp needs --device cuda (autocast is ",
+                "bfloat16 on CUDA only)");
   tensor::SeedEverything(common.seed);
   SYMFM6D_CHECK(flags.points >= 10 && flags.model_points >= 10 && flags.exact_points >= 10,
                 "--points, --model-points and --exact-points must be >= 10");
@@ -670,6 +676,7 @@ void RunBench(const CommonFlags& common, const BenchFlags& given_flags) {
   torch::set_num_threads(flags.threads);
   at::globalContext().setFlushDenormal(true);
   const Ceiling ceiling = MeasureCeiling(flags, &results);
+  const tensor::CudaAutocast amp(flags.amp);  // The network and training-step benchmarks.
   nlohmann::json flops;
   if (!flags.skip_network) {
     SYMFM6D_CHECK(flags.network_runs >= 1 && flags.paper_3view_runs >= 1 &&
@@ -834,6 +841,8 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--ceiling-runs", flags.ceiling_runs, "timed runs of each ceiling measurement")
       ->capture_default_str();
+  app.add_flag("--amp", flags.amp,
+               "network and training-step benchmarks under bfloat16 autocast (--device cuda)");
   app.add_flag("--profile", flags.profile,
                "print the ops with the most self time of one training step per configuration");
   app.add_option("--profile-top", flags.profile_top, "ops listed by --profile")
