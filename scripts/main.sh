@@ -5,7 +5,7 @@
 #   3. evaluates the best checkpoint on the test scenes (ADD-S / ADD(-S) AUC, < 2 cm),
 #   4. runs inference on one test scene, and writes out/main/report.md with the table, the
 #      training curves, the accuracy curves and pose overlays.
-# About 28 minutes on a 2-core machine after the build.
+# About 30 minutes on a 2-core machine after the build (0.8 s per training step).
 #   bash scripts/main.sh [extra symfm6d_train flags, e.g. --set train.epochs=2]
 # Environment: OUT (default out/main), SCENES_TRAIN/SCENES_VAL/SCENES_TEST, OBJECTS.
 source "$(dirname "${BASH_SOURCE[0]}")/common.sh"
@@ -16,7 +16,7 @@ BIN="$BUILD_DIR/apps"
 # Nine built-in YCB-like objects, four of them symmetric (13 bowl, 16 wood block, 19 clamp,
 # 21 foam brick), the others not (cans and a box with labels, a banana, a mug with a handle).
 OBJECTS="${OBJECTS:-1,2,5,10,13,14,16,19,21}"
-SCENES_TRAIN="${SCENES_TRAIN:-250}"
+SCENES_TRAIN="${SCENES_TRAIN:-500}"
 SCENES_VAL="${SCENES_VAL:-10}"
 SCENES_TEST="${SCENES_TEST:-20}"
 start=$SECONDS

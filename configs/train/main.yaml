@@ -1,6 +1,7 @@
 # The main job (scripts/main.sh): the CPU configuration of the network trained on the small
-# generated benchmark of configs/generate/main.yaml, sized to train in about 27 minutes on a
-# 2-core machine. Keys and defaults: configs/train/default.yaml.
+# generated benchmark of configs/generate/main.yaml (500 training scenes), 2,000 steps, sized to
+# train in about 30 minutes on a 2-core machine at 0.8 s per step. Keys and defaults:
+# configs/train/default.yaml; why these settings: docs/training.md.
 model: ../model/cpu_small.yaml
 
 data:
@@ -11,7 +12,7 @@ data:
   workers: 1                  # one loader thread next to the network's threads
 
 train:
-  epochs: 3
+  epochs: 4                   # 4 x 500 scenes; 3 x 250 scored 4 ADD(-S) AUC points lower on validation
   batch_size: 1
   lr: 0.001                   # the peak rate, after the warm-up
   schedule: cosine            # ends at min_lr: the last checkpoint is taken at the lowest rate
