@@ -104,8 +104,9 @@ if [ "$CONFIGURE_ONLY" = 1 ]; then
   echo "[gpu_check] the configuration names no /usr path outside the CUDA toolkit and the compiler's"
   exit 0
 fi
-# The binaries with CUDA tests, and the benchmark.
-TARGETS=(symfm6d_bench symfm6d_tensor_tests symfm6d_models_tests symfm6d_data_tests)
+# The binaries with *_CUDA tests (tensor, models, engine: trainer on CUDA with autocast and a
+# checkpoint loaded on the CPU), and the benchmark.
+TARGETS=(symfm6d_bench symfm6d_tensor_tests symfm6d_models_tests symfm6d_engine_tests)
 timeout "$(left)" cmake --build "$BUILD_DIR" -j "$jobs" --target "${TARGETS[@]}" \
   > "$BUILD_DIR.build.log" 2>&1 || { tail -40 "$BUILD_DIR.build.log"; echo "error: build failed or ran out of time ($BUILD_DIR.build.log)" >&2; exit 1; }
 build_s=$((SECONDS - start))
