@@ -5,7 +5,7 @@
 #   3. evaluates the best checkpoint on the test scenes (ADD-S / ADD(-S) AUC, < 2 cm),
 #   4. runs inference on one test scene, and writes out/main/report.md with the table, the
 #      training curves, the accuracy curves and pose overlays.
-# About 30 minutes on a 2-core machine after the build (0.8 s per training step).
+# About 33 minutes on a 2-core machine after the build (0.9 s per training step, 2026-12-24).
 #   bash scripts/main.sh [extra symfm6d_train flags, e.g. --set train.epochs=2]
 # Environment: OUT (default out/main), SCENES_TRAIN/SCENES_VAL/SCENES_TEST, OBJECTS.
 source "$(dirname "${BASH_SOURCE[0]}")/common.sh"

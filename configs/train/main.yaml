@@ -1,6 +1,6 @@
 # The main job (scripts/main.sh): the CPU configuration of the network trained on the small
 # generated benchmark of configs/generate/main.yaml (500 training scenes), 2,000 steps, sized to
-# train in about 30 minutes on a 2-core machine at 0.8 s per step. Keys and defaults:
+# train in about 32 minutes on a 2-core machine at 0.9 s per step. Keys and defaults:
 # configs/train/default.yaml; why these settings: docs/training.md.
 model: ../model/cpu_small.yaml
 
