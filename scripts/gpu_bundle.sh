@@ -7,8 +7,8 @@
 #   bash scripts/gpu_bundle.sh [BUNDLE_DIR]        (default: gpu_bundle/, git-ignored)
 #   then, on the CUDA machine:  bash scripts/gpu_check.sh [BUNDLE_DIR]
 #
-# BUNDLE_DIR then holds prefix.tar.xz (the files, about 60 MiB: the working tree and the bundle
-# must stay under 64 MiB together), env.sh and packages.txt; the .deb files are kept in
+# BUNDLE_DIR then holds prefix.tar.xz (the files and prefix/env.sh, 56 MiB: the working tree and
+# the bundle must stay under 64 MiB together) and packages.txt; the .deb files are kept in
 # SYMFM6D_BUNDLE_DEBS (default .cache/gpu_bundle_debs, git-ignored), outside the bundle.
 # What it brings (apt-get download + dpkg -x into a scratch prefix, nothing into /):
 #  - headers, CMake configs, pkg-config files and .so links ("-dev" packages) of what
@@ -26,14 +26,14 @@
 # documentation, manual pages and translations, every shared library outside that closure, and
 # the OpenCV modules symfm6d does not load (their entries leave OpenCV's CMake config). Then the
 # CMake and pkg-config files are made relocatable (absolute /usr paths rewritten), every library
-# a kept library needs is checked to be in the bundle or in glibc/libstdc++/libgcc, and env.sh
-# sets CMAKE_PREFIX_PATH, PKG_CONFIG_PATH, LD_LIBRARY_PATH and PATH for the unpacked prefix
-# (SYMFM6D_BUNDLE_UNPACKED, set by gpu_check.sh). packages.txt lists every package and version.
+# a kept library needs is checked to be in the bundle or in glibc/libstdc++/libgcc, and
+# prefix/env.sh sets CMAKE_PREFIX_PATH, PKG_CONFIG_PATH, LD_LIBRARY_PATH and PATH for wherever the
+# archive is unpacked (gpu_check.sh: BUILD_DIR/bundle). packages.txt lists every package and version.
 #   SYMFM6D_BUNDLE_CHECK=1 bash scripts/gpu_bundle.sh   also checks, against the build in
 #   BUILD_DIR (default build/), that every header it read under /usr comes from a package in
 #   the bundle or from the compiler and C library, and runs gpu_check.sh's configure step
-#   (GPU_CHECK_CONFIGURE_ONLY=1) with the .venv's PyTorch, listing any path it resolved outside
-#   the bundle, LibTorch and the CUDA toolkit.
+#   (GPU_CHECK_CONFIGURE_ONLY=1) with the .venv's PyTorch, which fails on any /usr path the
+#   configuration names outside the CUDA toolkit, the compiler and the C library.
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 BUNDLE="$(mkdir -p "${1:-$ROOT/gpu_bundle}" && cd "${1:-$ROOT/gpu_bundle}" && pwd)"
