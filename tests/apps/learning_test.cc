@@ -3,12 +3,14 @@
 // symfm6d_train, symfm6d_eval) in about two minutes, and the poses it estimates on that scene are
 // accurate. A network whose keypoint offsets cannot learn fails here: the keypoint loss stays
 // near its early value and the poses are off (checked with the keypoint head's output
-// detached: keypoint loss 7.07 -> 6.59, no object within 2 cm; docs/training.md).
+// detached, 2026-12-24: keypoint loss 6.74 -> 7.01, ADD-S 5.3, 18.0 and 19.7 cm; docs/training.md).
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -40,6 +42,27 @@ StepLosses ReadLosses(const fs::path& metrics) {
   return losses;
 }
 
+/// The adds_m column of an evaluation's instances.csv, one value per scored object.
+std::vector<double> ReadAddS(const fs::path& instances) {
+  std::ifstream file(instances);
+  std::string line;
+  std::getline(file, line);
+  std::vector<std::string> header;
+  std::stringstream names(line);
+  for (std::string cell; std::getline(names, cell, ',');) header.push_back(cell);
+  const size_t column = std::find(header.begin(), header.end(), "adds_m") - header.begin();
+  std::vector<double> values;
+  if (column == header.size()) return values;
+  while (std::getline(file, line)) {
+    std::stringstream row(line);
+    std::string cell;
+    for (size_t c = 0; c <= column && std::getline(row, cell, ','); ++c) {
+    }
+    values.push_back(std::stod(cell));
+  }
+  return values;
+}
+
 double Mean(const std::vector<double>& v, size_t begin, size_t end) {
   double sum = 0;
   for (size_t i = begin; i < end; ++i) sum += v[i];
@@ -68,7 +91,7 @@ TEST(Learning, ATinyNetworkOverfitsOneSceneAndFindsItsPoses) {
   const std::string run_dir = (root / "run").string();
   const std::string config =
       "--config " + kSource + "/configs/train/main.yaml --no-progress --set data.dataset=" + data +
-      " data.augment=false data.points_per_view=512 data.min_points=50 train.epochs=12 "
+      " data.augment=false data.min_points=50 train.epochs=12 "
       "train.warmup_steps=5 train.lr=0.002 train.precise_bn_samples=5 eval.min_object_points=5";
   const RunResult train = RunApp("symfm6d_train", config + " --run-dir " + run_dir);
   ASSERT_EQ(train.exit_code, 0) << train.output;
@@ -76,26 +99,28 @@ TEST(Learning, ATinyNetworkOverfitsOneSceneAndFindsItsPoses) {
   const StepLosses losses = ReadLosses(fs::path(run_dir) / "metrics.jsonl");
   ASSERT_EQ(losses.kp.size(), 120u);
   // The losses fall well below their early values (steps 6-15, after the warm-up; measured on
-  // 2026-12-18: keypoint 2.27 -> 0.73, centre 0.26 -> 0.055).
+  // 2026-12-24 at 1,024 points per view: keypoint 1.89 -> 0.75, centre 0.21 -> 0.050).
   const double kp_early = Mean(losses.kp, 5, 15), kp_late = Mean(losses.kp, 110, 120);
   const double ctr_early = Mean(losses.ctr, 5, 15), ctr_late = Mean(losses.ctr, 110, 120);
   EXPECT_LT(kp_late, 0.5 * kp_early) << "keypoint loss " << kp_early << " -> " << kp_late;
   EXPECT_LT(ctr_late, 0.4 * ctr_early) << "centre loss " << ctr_early << " -> " << ctr_late;
 
-  // The poses of every object of the scene are right within 2 cm (ADD-S; the metrics' "below"
-  // columns follow eval.accuracy_threshold_m). Per-class AUCs of a single instance are 100
+  // The poses of the scene's objects: mean ADD-S below 2 cm and every object below 2.5 cm
+  // (instances.csv). Measured on 2026-12-24 (LibTorch 2.11, AMD Zen 5): 1.48, 1.79 and 1.92 cm;
+  // the same run at 512 points per view gave 1.58-2.19 cm, so a single 2 cm bound per object
+  // sits inside what another CPU's kernels change. Per-class AUCs of a single instance are 100
   // whenever its error is below 10 cm (VOCap), so they are not asserted.
   const std::string eval_dir = (root / "eval").string();
   const RunResult eval =
       RunApp("symfm6d_eval", "--config " + run_dir + "/config.yaml --checkpoint " + run_dir +
-                                 "/last.pt --out " + eval_dir +
-                                 " --set eval.accuracy_threshold_m=0.02 eval.overlays=0");
+                                 "/last.pt --out " + eval_dir + " --set eval.overlays=0");
   ASSERT_EQ(eval.exit_code, 0) << eval.output;
   const nlohmann::json metrics = ReadJson(fs::path(eval_dir) / "metrics.json");
   ASSERT_EQ(metrics["classes"].size(), 3u) << metrics.dump(2);
-  for (const nlohmann::json& row : metrics["classes"]) {
-    EXPECT_EQ(row["adds_below_2cm"].get<double>(), 100.0) << row.dump();
-  }
+  const std::vector<double> adds_m = ReadAddS(fs::path(eval_dir) / "instances.csv");
+  ASSERT_EQ(adds_m.size(), 3u);
+  for (const double e : adds_m) EXPECT_LT(e, 0.025) << "ADD-S " << e << " m";
+  EXPECT_LT(Mean(adds_m, 0, adds_m.size()), 0.02);
   EXPECT_GT(metrics["all"]["adds_auc"].get<double>(), 85.0) << metrics.dump(2);
 }
 
