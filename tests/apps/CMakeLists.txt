@@ -1,7 +1,7 @@
 # The apps run as a user runs them: real processes, real files, exit codes.
 symfm6d_add_test(symfm6d_apps_tests
   SOURCES apps_test.cc pipeline_test.cc layouts_test.cc bench_test.cc learning_test.cc
-  DEPS nlohmann_json::nlohmann_json)
+  DEPS symfm6d_eval nlohmann_json::nlohmann_json)
 add_dependencies(symfm6d_apps_tests symfm6d_pose_demo symfm6d_bench symfm6d_generate
                  symfm6d_train symfm6d_eval_app symfm6d_infer symfm6d_dataset symfm6d_objects)
 target_compile_definitions(symfm6d_apps_tests PRIVATE SYMFM6D_APPS_DIR="${PROJECT_BINARY_DIR}/apps")

@@ -4,13 +4,13 @@
 // accurate. A network whose keypoint offsets cannot learn fails here: the keypoint loss stays
 // near its early value and the poses are off (checked with the keypoint head's output
 // detached, 2026-12-24: keypoint loss 6.74 -> 7.01, ADD-S 5.3, 18.0 and 19.7 cm; docs/training.md).
+#include "symfm6d/eval/instances.h"
+
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
-#include <algorithm>
 #include <filesystem>
 #include <fstream>
-#include <sstream>
 #include <string>
 #include <vector>
 
@@ -40,27 +40,6 @@ StepLosses ReadLosses(const fs::path& metrics) {
     losses.ctr.push_back(j["ctr"].get<double>());
   }
   return losses;
-}
-
-/// The adds_m column of an evaluation's instances.csv, one value per scored object.
-std::vector<double> ReadAddS(const fs::path& instances) {
-  std::ifstream file(instances);
-  std::string line;
-  std::getline(file, line);
-  std::vector<std::string> header;
-  std::stringstream names(line);
-  for (std::string cell; std::getline(names, cell, ',');) header.push_back(cell);
-  const size_t column = std::find(header.begin(), header.end(), "adds_m") - header.begin();
-  std::vector<double> values;
-  if (column == header.size()) return values;
-  while (std::getline(file, line)) {
-    std::stringstream row(line);
-    std::string cell;
-    for (size_t c = 0; c <= column && std::getline(row, cell, ','); ++c) {
-    }
-    values.push_back(std::stod(cell));
-  }
-  return values;
 }
 
 double Mean(const std::vector<double>& v, size_t begin, size_t end) {
@@ -117,7 +96,11 @@ TEST(Learning, ATinyNetworkOverfitsOneSceneAndFindsItsPoses) {
   ASSERT_EQ(eval.exit_code, 0) << eval.output;
   const nlohmann::json metrics = ReadJson(fs::path(eval_dir) / "metrics.json");
   ASSERT_EQ(metrics["classes"].size(), 3u) << metrics.dump(2);
-  const std::vector<double> adds_m = ReadAddS(fs::path(eval_dir) / "instances.csv");
+  std::vector<double> adds_m;
+  for (const symfm6d::eval::InstanceRecord& r :
+       symfm6d::eval::ReadInstancesCsv((fs::path(eval_dir) / "instances.csv").string())) {
+    adds_m.push_back(r.adds_m);
+  }
   ASSERT_EQ(adds_m.size(), 3u);
   for (const double e : adds_m) EXPECT_LT(e, 0.025) << "ADD-S " << e << " m";
   EXPECT_LT(Mean(adds_m, 0, adds_m.size()), 0.02);
