@@ -119,8 +119,9 @@ unpacked=$(du -sm "$PREFIX" | cut -f1)
 # Prune: documentation, static libraries but those configs name, shared libraries outside the
 # closure (and links left dangling by that), and the OpenCV modules outside it.
 rm -rf "$PREFIX"/usr/share/{doc,man,locale,lintian,info,bug,bash-completion}
-find "$PREFIX" -name '*.a' -printf '%f\n' | grep -vE "$KEEP_STATIC" |
-  while read -r f; do find "$PREFIX" -name "$f" -delete; done
+while IFS= read -r -d '' f; do
+  [[ "$(basename "$f")" =~ $KEEP_STATIC ]] || rm -f "$f"
+done < <(find "$PREFIX" -name '*.a' -print0)
 while IFS= read -r -d '' f; do
   [ -n "${KEEP[$(basename "$f")]:-}" ] || rm -f "$f"
 done < <(find "$PREFIX" -type f -name 'lib*.so*' -print0)
